@@ -342,8 +342,15 @@ def main() -> None:
             else:
                 kind = "real"
             mesh = pb.mesh
+            # first evaluation outside the timing: it compiles the mesh kernel (numba, once
+            # per process)
+            t_c = time.perf_counter()
+            mesh.evaluate(0.0, np.zeros(pb.M.shape[0]),  # type: ignore[union-attr]
+                          SliceState.empty(mesh.n_slices, mesh.width))  # type: ignore[union-attr]
+            t_c = time.perf_counter() - t_c
             print(f"{label} [{kind}]: n = {pb.M.shape[0]} DOFs, {mesh.n_slices} slices of "  # type: ignore[union-attr]
-                  f"width {mesh.width}, pair_size {getattr(mesh, 'pair_size', '?')}")  # type: ignore[union-attr]
+                  f"width {mesh.width}, pair_size {getattr(mesh, 'pair_size', '?')}; "  # type: ignore[union-attr]
+                  f"first mesh evaluation (compiles the kernel) {t_c:.2f} s")
             # the synthetic RFCDM's random mesh geometry is not a consistent contact (pairs
             # loaded in tension flip in and out of contact): it runs with the linear law
             law = {"contact_loss": kind == "real" or not flexible}

@@ -1,10 +1,10 @@
 """Steady-state dynamics of the rigid model (DESIGN.md 3.6 balance checks).
 
-One second of the reference stage at rated torque, started from the quasi-static equilibrium
-at rated speed, PIM at dt = 3e-5 s (about 20 s of CPU). Mesh and support damping ratios are
-raised to 0.2 so that the start-up transient has died out within the second (the checks hold
-for any damping; with the defaults the low modes still ring after 1 s and the TE harmonics
-below sit at 1.5e-3 instead of < 1e-3).
+Two seconds of the reference stage at rated torque, started from the quasi-static
+equilibrium at rated speed, PIM at dt = 3e-5 s, the default damping (about 12 s of CPU).
+The start-up transient rings the low modes for about a second (TE harmonic 1 at 1.6e-3 of
+harmonic 5 after 1 s, 4e-4 after 1.5 s, 1.5e-4 after 2 s), so the steady-state checks use
+the last mesh cycles and the time after 0.5 s.
 """
 
 from __future__ import annotations
@@ -25,9 +25,8 @@ RATIO = 1 + ZR / ZS
 @pytest.fixture(scope="module")
 def ds() -> xr.Dataset:
     cfg = load_config(overrides={"solver.start": "quasistatic", "solver.output_every": 5,
-                                 "gears.stiffness.slices": 10, "damping.mesh_ratio": 0.2,
-                                 "damping.support_ratio": 0.2})
-    return run_dynamics(cfg, "rm", duration=1.0)
+                                 "gears.stiffness.slices": 10})
+    return run_dynamics(cfg, "rm", duration=2.0)
 
 
 def _last_cycles(ds: xr.Dataset, cycles: int, per: int = 60) -> tuple[np.ndarray, np.ndarray]:
@@ -53,14 +52,14 @@ def test_speed_ratio(ds: xr.Dataset) -> None:
 def test_mean_sun_torque(ds: xr.Dataset) -> None:
     """Mean load torque on the sun = Tin zs/(zs + zr) to 0.1 %."""
     t = ds.time.values
-    sel = t > 0.2
+    sel = t > 0.5
     assert ds.load_torque.values[sel].mean() == pytest.approx(4e6 * ZS / (ZS + ZR), rel=1e-3)
     assert ds.carrier_speed.values[sel].mean() == pytest.approx(1.3, rel=1e-3)
 
 
 def test_mesh_force_spectrum_peaks_at_mesh_frequency(ds: xr.Dataset) -> None:
     t = ds.time.values
-    sel = t > 0.2
+    sel = t > 0.5
     f = ds.mesh_load.isel(planet=0).sel(mesh="sun_planet").values[sel]
     dt = t[1] - t[0]
     spec = np.abs(np.fft.rfft((f - f.mean()) * np.hanning(f.size)))
@@ -74,7 +73,7 @@ def test_dynamic_factor_near_one(ds: xr.Dataset) -> None:
     """KV = dynamic/quasi-static mean mesh load: the means agree (the load is steady)."""
     cfg = load_config(overrides={"solver.quasistatic_angles": 30, "gears.stiffness.slices": 10})
     qs = run_quasistatic(cfg, "rm")
-    sel = ds.time.values > 0.2
+    sel = ds.time.values > 0.5
     dyn = float(ds.mesh_load.isel(time=np.flatnonzero(sel)).mean())
     assert dyn == pytest.approx(float(qs.mesh_load.mean()), rel=2e-3)
 

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from planetflex.gearmesh import kernels
 from planetflex.gearmesh.engagement import RING, SUN, Engagement
 from planetflex.solve.contract import SliceState
 
@@ -69,9 +70,7 @@ def tvms_stiffness(curves: tuple[object, object], capacity: int) -> PairStiffnes
         k0[m * n + k.size - 1] = k[-1]
     inv_h = np.array([1.0 / c.spacing for c in curves])  # type: ignore[attr-defined]
     last = np.array([k.size - 2 for k in ks], dtype=float)
-    if last[0] != last[1]:
-        return k_t
-    k_t.tables = (k0, dk, inv_h, float(last[0]), np.array([0, n], dtype=np.intp))  # type: ignore[attr-defined]
+    k_t.tables = (k0, dk, inv_h, last, np.array([0, n], dtype=np.int64))  # type: ignore[attr-defined]
     return k_t
 
 
@@ -113,6 +112,9 @@ class GearMeshModel:
     errors: tuple[FloatArray, FloatArray] | None = None  # per sun tooth, per ring tooth [m]
     use_spin_deviation: bool = False
     partial_edges: bool = True
+    #: "auto": the compiled kernel (:mod:`planetflex.gearmesh.kernels`) when the stiffness is
+    #: a tabulated :func:`tvms_stiffness`, else the numpy array form; "numpy" forces the latter
+    backend: str = "auto"
     n_slices: int = field(init=False)
     width: int = field(init=False)
     pair_size: int = field(init=False)
@@ -209,6 +211,34 @@ class GearMeshModel:
             ds[:, RING, :, :6] = self.dofs.ring_dofs[0]
         self._gear_vecs = np.stack([n, self._mom_a0, self._mom_a1, self._m_p1])  # (4, 2, 3)
         self._sun_offset = bool(np.any(self.dofs.sun_centre != 0.0))
+        self._setup_kernel()
+
+    def _setup_kernel(self) -> None:
+        """Constants and buffers of the compiled evaluation (``backend``)."""
+        if self.backend not in ("auto", "numpy"):
+            raise ValueError(f"backend {self.backend!r}: expected 'auto' or 'numpy'")
+        tables = getattr(self.stiffness, "tables", None)
+        self._compiled = self.backend == "auto" and tables is not None
+        if tables is None or not self._compiled:
+            return
+        e = self.engagement
+        g = e.geometry
+        self._tables: tuple[FloatArray, FloatArray, FloatArray, FloatArray, IntArray] = tables
+        self._period = e.slots * e.pitch_angle
+        self._rbp = g.planet.base_radius
+        self._ratio = g.ring.teeth / g.planet.teeth
+        self._count = np.full((self._np, 2, self._L), np.iinfo(np.int64).min, dtype=np.int64)
+        self._vartheta = np.zeros(self._np)
+        self._pvec = np.ascontiguousarray(np.stack([self._pl_d0, self._pl_d1, self._pl_e]))
+        self._jt = np.zeros((self._np, self._L), dtype=np.int64)
+        self._mode_id = {"rigid": kernels.RING_RIGID, "identity": kernels.RING_IDENTITY,
+                         "general": kernels.RING_GENERAL}[self._ring_mode]
+        self._ring_nodes = np.ascontiguousarray(self.dofs.ring_nodes, dtype=np.float64)
+        self._ring_T = np.ascontiguousarray(self.dofs.ring_T, dtype=np.float64)
+        self._sun_c = np.ascontiguousarray(self.dofs.sun_centre, dtype=np.float64) \
+            if self._sun_offset else np.zeros(3)
+        self._shift = np.ascontiguousarray(e.slice_shift, dtype=np.float64)
+        self._e_slot = np.zeros((self._np, 2, self._L, self._nk))
 
     # ------------------------------------------------------------------ geometry
     def contact_points(self, s: FloatArray) -> FloatArray:
@@ -246,7 +276,7 @@ class GearMeshModel:
         k0, dk, inv_h, last, stride = tables
         w = s_eval * inv_h[None, :, None, None]
         f = np.floor(w)
-        np.clip(f, 0.0, last, out=f)
+        np.clip(f, 0.0, last[None, :, None, None], out=f)
         w -= f
         idx = f.astype(np.intp)
         idx += stride[None, :, None, None]
@@ -255,6 +285,50 @@ class GearMeshModel:
 
     def evaluate(self, theta_c: float, q: FloatArray, out: SliceState) -> None:
         """Fill ``out`` (capacity ``n_slices`` x ``width``) at carrier angle ``theta_c``."""
+        if not self._compiled:
+            self._evaluate_numpy(theta_c, q, out)
+            return
+        vt = self._vartheta
+        vt.fill(self._ratio * theta_c)
+        if self.use_spin_deviation:
+            vt -= q[self.dofs.planets[:, 5]]
+        if kernels.slot_positions(vt, self.engagement.phase, self._period, self._rbp, self.u,
+                                  self._count):
+            self._new_teeth(vt)
+        k0, dk, inv_h, last, stride = self._tables
+        npl, L, nk = self._np, self._L, self._nk
+        h = self._h
+        partial = self.partial_edges and h > 0
+        kernels.fill_slices(
+            float(theta_c), self.u, self._shift, self.engagement.path, h if partial else 1.0,
+            partial, k0, dk, inv_h, last, stride, self._k_factor,
+            2.0 * self.damping_ratio / self.damping_frequency, self._psi, self._gear_vecs,
+            self._pvec, self._z, self._wa, self._mode_id, self._jt, self._ring_nodes,
+            self._ring_T, self._sun_c, self.s, self.fraction, self.contact,
+            out.k.reshape(npl, 2, L, nk), out.c.reshape(npl, 2, L, nk),
+            out.V.reshape(npl, 2, L, nk, self.width))
+        # dofs and gap errors change only when a slot takes a new tooth (integrators may
+        # alternate several slice-state buffers: each is written once per tooth change)
+        if not any(b is out.dofs for b in self._dofs_written):
+            out.dofs.reshape(npl, 2, L, nk, self.width)[...] = self._dofs_slot[:, :, :, None, :]
+            out.e[:] = self._e_slot.reshape(-1)
+            self._dofs_written.append(out.dofs)
+
+    def _new_teeth(self, vartheta: FloatArray) -> None:
+        """A slot took a new tooth pair: tooth numbers, ring dofs of the slots, errors."""
+        self._teeth = self.engagement.teeth(vartheta)
+        self._last_entry = self._count.copy()
+        self._dofs_written = []
+        jt = self._teeth["ring"] - 1
+        self._jt[...] = jt
+        if self._ring_mode != "rigid":
+            w = self.dofs.ring_dofs.shape[1]
+            self._dofs_slot[:, RING, :, :w] = self.dofs.ring_dofs[jt]
+        if self.errors is not None:
+            self._e_slot[...] = self._errors(self._teeth)
+
+    def _evaluate_numpy(self, theta_c: float, q: FloatArray, out: SliceState) -> None:
+        """The array form of :meth:`evaluate` (the reference of the compiled kernel)."""
         e = self.engagement
         spin = q[self.dofs.planets[:, 5]] if self.use_spin_deviation else None
         vartheta = e.planet_angle(theta_c, spin)

@@ -1,0 +1,149 @@
+"""Compiled kernel of the mesh evaluation (the time step's hot path; DESIGN.md section 4).
+
+:meth:`planetflex.gearmesh.model.GearMeshModel.evaluate` runs once per time step. Written
+as numpy array expressions it is about 40 small calls on arrays of a few hundred entries, so
+its cost (70-90 us per step on the reference stage) is interpreter and dispatch overhead, not
+arithmetic. :func:`fill_slices` does the same arithmetic in one compiled loop (numba, no
+cache on disk: it is compiled once per process, about a second) and is checked against the
+array form (``GearMeshModel(backend="numpy")``) in ``tests/test_gearmesh_kernel.py``.
+
+The formulas are those of :mod:`planetflex.gearmesh.model` (paper Eqs. 10-27, DESIGN.md
+3.3-3.4): slot positions ``u = r_bp mod(phi, L 2 pi/zp)``, entry counts
+``floor(phi / (L 2 pi/zp) + 1e-12) L - (l - 1)``, slice positions ``s_k = u - shift_k``,
+partial-edge fractions, linear interpolation of the single-pair stiffness table, and the
+rank-2 mesh vectors ``V_k = D + z_k E`` per slot.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+RING_RIGID, RING_IDENTITY, RING_GENERAL = 0, 1, 2
+
+
+@njit(cache=False, nogil=True, error_model="numpy")
+def slot_positions(vartheta, phase, period, rbp, u, count):  # type: ignore[no-untyped-def]
+    """Slot positions ``u`` (Np, 2, L) and entry counts ``count`` (Np, 2, L, int64) in place;
+    True if any entry count changed (a slot took a new tooth pair)."""
+    npl, nm, L = phase.shape
+    changed = False
+    for i in range(npl):
+        for m in range(nm):
+            for l in range(L):
+                phi = vartheta[i] + phase[i, m, l]
+                u[i, m, l] = rbp * (phi - period * math.floor(phi / period))
+                c = np.int64(math.floor(phi / period + 1e-12)) * L - l
+                if c != count[i, m, l]:
+                    count[i, m, l] = c
+                    changed = True
+    return changed
+
+
+@njit(cache=False, nogil=True, error_model="numpy")
+def fill_slices(theta_c, u, shift, path, h, partial, k0, dk, inv_h, last, stride,  # type: ignore[no-untyped-def]
+                k_factor, c_factor, psi, gvec, pvec, z, wa, ring_mode, jt, ring_nodes,
+                ring_T, sun_centre, s_out, frac_out, contact_out, k_out, c_out, V_out):
+    """Slice positions, contact fractions, stiffness, damping and mesh vectors in place.
+
+    ``gvec`` (4, 2, 3): normal n, moment terms m0 and m1 ((c + P0) x n, d x n) and
+    ``P1 x n`` per mesh in the planet frame; ``pvec`` (3, 2, 6): the planet-side vector
+    ``d0 + u d1`` and its axial slope ``e``; ``jt`` (Np, L) 0-based ring tooth of each ring
+    slot (for ``ring_mode`` identity/general); ``V_out`` (Np, 2, L, Nk, width).
+    """
+    npl, nm, L = u.shape
+    nk = shift.shape[0]
+    width = V_out.shape[4]
+    D = np.zeros(width)
+    E = np.zeros(width)
+    d6 = np.zeros(6)
+    e6 = np.zeros(6)
+    for i in range(npl):
+        ang = psi[i] + theta_c
+        cs, sn = math.cos(ang), math.sin(ang)
+        for m in range(nm):
+            # gear-side vectors rotated into the global frame
+            ng0 = cs * gvec[0, m, 0] - sn * gvec[0, m, 1]
+            ng1 = sn * gvec[0, m, 0] + cs * gvec[0, m, 1]
+            ng2 = gvec[0, m, 2]
+            a0 = cs * gvec[1, m, 0] - sn * gvec[1, m, 1]
+            a1 = sn * gvec[1, m, 0] + cs * gvec[1, m, 1]
+            a2 = gvec[1, m, 2]
+            b0 = cs * gvec[2, m, 0] - sn * gvec[2, m, 1]
+            b1 = sn * gvec[2, m, 0] + cs * gvec[2, m, 1]
+            b2 = gvec[2, m, 2]
+            e0 = cs * gvec[3, m, 0] - sn * gvec[3, m, 1]
+            e1 = sn * gvec[3, m, 0] + cs * gvec[3, m, 1]
+            e2 = gvec[3, m, 2]
+            pm = path[m]
+            for l in range(L):
+                uu = u[i, m, l]
+                D[:] = 0.0
+                E[:] = 0.0
+                D[0], D[1], D[2] = ng0, ng1, ng2
+                D[3], D[4], D[5] = a0 + uu * b0, a1 + uu * b1, a2 + uu * b2
+                E[3], E[4], E[5] = e0, e1, e2
+                if m == 0:
+                    cx, cy, cz = sun_centre[0], sun_centre[1], sun_centre[2]
+                    D[3] -= cy * ng2 - cz * ng1
+                    D[4] -= cz * ng0 - cx * ng2
+                    D[5] -= cx * ng1 - cy * ng0
+                elif ring_mode != RING_RIGID:
+                    j = jt[i, l]
+                    px, py, pz = ring_nodes[j, 0], ring_nodes[j, 1], ring_nodes[j, 2]
+                    D[3] -= py * ng2 - pz * ng1
+                    D[4] -= pz * ng0 - px * ng2
+                    D[5] -= px * ng1 - py * ng0
+                    if ring_mode == RING_GENERAL:
+                        w = ring_T.shape[2]
+                        for a in range(6):
+                            d6[a] = D[a]
+                            e6[a] = E[a]
+                        for c in range(wa):
+                            D[c] = 0.0
+                            E[c] = 0.0
+                        for c in range(w):
+                            sd = 0.0
+                            se = 0.0
+                            for a in range(6):
+                                sd += d6[a] * ring_T[j, a, c]
+                                se += e6[a] * ring_T[j, a, c]
+                            D[c] = sd
+                            E[c] = se
+                for c in range(6):
+                    D[wa + c] = pvec[0, m, c] + uu * pvec[1, m, c]
+                    E[wa + c] = pvec[2, m, c]
+                for k in range(nk):
+                    s = uu - shift[k]
+                    s_out[i, m, l, k] = s
+                    if partial:
+                        lo = s - h if s - h > 0.0 else 0.0
+                        hi = s + h if s + h < pm else pm
+                        f = (hi - lo) * (0.5 / h)
+                        if f < 0.0:
+                            f = 0.0
+                        elif f > 1.0:
+                            f = 1.0
+                        se = 0.5 * (lo + hi)
+                    else:
+                        f = 1.0 if (s >= 0.0 and s <= pm) else 0.0
+                        se = s if s > 0.0 else 0.0
+                        if se > pm:
+                            se = pm
+                    frac_out[i, m, l, k] = f
+                    contact_out[i, m, l, k] = f > 0.0
+                    wv = se * inv_h[m]
+                    fl = math.floor(wv)
+                    if fl < 0.0:
+                        fl = 0.0
+                    elif fl > last[m]:
+                        fl = last[m]
+                    ix = stride[m] + np.int64(fl)
+                    kt = (k0[ix] + (wv - fl) * dk[ix]) * f * k_factor
+                    k_out[i, m, l, k] = kt
+                    c_out[i, m, l, k] = kt * c_factor
+                    zk = z[k]
+                    for c in range(width):
+                        V_out[i, m, l, k, c] = D[c] + zk * E[c]
