@@ -195,3 +195,28 @@ def test_cms_matches_full_fe_on_the_hole_springs(ring) -> None:  # noqa: ANN001
     assert fe[0] > 250.0                       # the springs carry the low modes (docs/fe.md)
     sel = fe < 594.0
     assert sel.sum() >= 8 and np.abs(cms[sel] / fe[sel] - 1).max() < 1e-3
+
+
+def test_hole_spring_report_follows_the_hole_scales(ring) -> None:  # noqa: ANN001
+    """Per-hole scales and disabled holes (a Table 6 support case) reach the CMS report:
+    against the full FE with the same springs written out hole by hole."""
+    cfg0, model, part, _ = ring
+    n = cfg0.bearings.ring_holes
+    scales = [2.0 if k % 2 else 0.0 for k in range(n)]
+    cfg = load_config(None, dict(COARSE, **{"fe.cache_dir": cfg0.fe.cache_dir,
+                                            "bearings.ring_hole_scale": scales,
+                                            "bearings.disabled_ring_holes": [2]}))
+    cms, _ = cms_modes(cfg, part, 12, "hole_springs")
+    nb = model.W.shape[0]
+    s = cfg.bearings.ring_hole
+    Kb = np.zeros((nb, nb))
+    for m, name in enumerate(model.names):
+        if name.startswith("hole."):
+            k = int(name.split(".")[1])
+            f = 0.0 if k == 2 else scales[k - 1]
+            Kb[6 * m:6 * m + 6, 6 * m:6 * m + 6] = f * np.diag(
+                [s.kx, s.ky, s.kz, s.ktx, s.kty, s.ktz])
+    fe, _ = full_modes(model.K, model.M, model.W, sp.csr_matrix(Kb), model.Mb, 12, 0.0)
+    base, _ = cms_modes(cfg0, part, 12, "hole_springs")
+    assert np.abs(cms[:8] / fe[:8] - 1).max() < 1e-3
+    assert np.abs(cms[:8] / base[:8] - 1).max() > 1e-2      # the scales changed the modes

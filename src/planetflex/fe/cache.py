@@ -2,7 +2,7 @@
 
 Key: SHA-256 of a canonical JSON of everything the result depends on (geometry, mesh sizes,
 material, master positions, cut-off, STEP file content hash, package and library versions,
-the cache format). Entry: ``<key>.npz`` (numpy arrays only, read with ``allow_pickle=False``:
+the cache format, a hash of the FE source code). Entry: ``<key>.npz`` (numpy arrays only, read with ``allow_pickle=False``:
 it cannot execute code) plus ``<key>.json`` (metadata), each written to a temporary file in
 the same directory and moved into place with ``os.replace`` (atomic); the JSON is written
 last, so an entry without it is incomplete and ignored.
@@ -10,6 +10,7 @@ last, so an entry without it is incomplete and ignored.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -43,7 +44,20 @@ def versions() -> dict[str, str]:
 
     return {"planetflex": planetflex.__version__, "gmsh": str(gmsh.__version__),
             "scikit-fem": str(skfem.__version__), "scipy": str(scipy.__version__),
-            "numpy": str(np.__version__), "format": str(FORMAT)}
+            "numpy": str(np.__version__), "format": str(FORMAT), "source": source_hash()}
+
+
+@functools.cache
+def source_hash() -> str:
+    """SHA-256 of the FE package's source files (and the shared component base): any
+    change of the code that meshes, assembles or condenses a part invalidates its entries."""
+    here = Path(__file__).resolve().parent
+    files = sorted(here.glob("*.py")) + [here.parent / "components" / "base.py"]
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
 
 
 def file_hash(path: str | Path) -> str:

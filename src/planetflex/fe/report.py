@@ -49,12 +49,19 @@ def _support_matrix(cfg: Config, part: CondensedPart, supports: Supports
         return Kb, np.zeros(0, dtype=np.int64)
     if part.name != "ring":
         raise InputError("supports", supports, "only 'free' is defined for the carrier")
-    s = cfg.bearings.ring_hole
+    b = cfg.bearings
+    s = b.ring_hole
     k6 = np.array([s.kx, s.ky, s.kz, s.ktx, s.kty, s.ktz])
+    # the same per-hole springs as the assembled system (system.variants): scaled by
+    # bearings.ring_hole_scale, none on disabled holes or holes of scale 0
+    scales = list(b.ring_hole_scale) or [1.0] * b.ring_holes
+    disabled = set(b.disabled_ring_holes)
     for m, name in enumerate(part.names):
         if name.startswith("hole."):
+            k = int(name.split(".")[1])
             if supports == "hole_springs":
-                Kb[6 * m:6 * m + 6, 6 * m:6 * m + 6] = np.diag(k6)
+                scale = 0.0 if k in disabled or k > len(scales) else scales[k - 1]
+                Kb[6 * m:6 * m + 6, 6 * m:6 * m + 6] = np.diag(scale * k6)
             else:
                 fixed.extend(range(6 * m, 6 * m + 6))
     return Kb, np.asarray(fixed, dtype=np.int64)
@@ -84,7 +91,9 @@ def fe_modes(cfg: Config, component: Literal["ring", "carrier"], count: int,
     """Full-FE frequencies [Hz] for the same conditions (cached)."""
     directory = cache.default_dir(cfg.fe.cache_dir)
     base = part_key(cfg, component, phi1)
-    springs = cfg.bearings.ring_hole.model_dump_json() if supports == "hole_springs" else ""
+    b = cfg.bearings
+    springs = (b.ring_hole.model_dump_json() + repr(list(b.ring_hole_scale))
+               + repr(sorted(b.disabled_ring_holes))) if supports == "hole_springs" else ""
     key = hashlib.sha256(f"{base}:full:{supports}:{count}:{springs}".encode()).hexdigest()
     hit = cache.load(directory, key)
     if hit is not None:
