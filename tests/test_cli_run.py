@@ -26,6 +26,8 @@ def test_run_writes_results(tmp_path: Path) -> None:
     data = json.loads(res.stdout)
     assert data["status"] == "completed" and data["model"] == "rm"
     assert data["max_residual"] <= 1e-8
+    # K_gamma = Np max F / sum F >= 1 by definition; taken over the loaded samples
+    assert data["load_sharing_max"] >= 1.0 and "load_sharing_basis" in data
     ds = xr.open_dataset(out / "results.nc")
     for dim in ("time", "planet", "mesh", "slot", "slice", "ring_tooth", "hole"):
         assert dim in ds.dims

@@ -10,6 +10,9 @@ import typer
 
 from planetflex.cli.common import ConfigArg, get_config, print_json
 
+#: K_gamma in the summary: samples whose mean mesh load is at least this share of its peak
+LOADED = 0.05
+
 
 def summary(ds: Any) -> dict[str, Any]:
     """Short summary of a results Dataset (final speed, peak loads, K_gamma max)."""
@@ -26,9 +29,16 @@ def summary(ds: Any) -> dict[str, Any]:
     for m in ("sun_planet", "ring_planet"):
         out[f"peak_tooth_load_{m}"] = float(ds.tooth_load.sel(mesh=m).max())
         out[f"mesh_load_mean_{m}"] = float(ds.mesh_load.sel(mesh=m).mean())
+        # K_gamma over the loaded samples only: from rest the first milliseconds carry a few
+        # per cent of the load, where Np max F / sum F says nothing about sharing
         kg = ds.load_sharing.sel(mesh=m).values
-        out[f"load_sharing_max_{m}"] = float(np.nanmax(kg))
+        mean = ds.mesh_load.sel(mesh=m).mean("planet").values
+        loaded = mean >= LOADED * np.nanmax(mean) if mean.size else mean
+        sel = kg[loaded] if np.any(loaded) else kg
+        out[f"load_sharing_max_{m}"] = float(np.nanmax(sel)) if sel.size else float("nan")
     out["load_sharing_max"] = out["load_sharing_max_ring_planet"]
+    out["load_sharing_basis"] = (f"samples whose mean mesh load is at least "
+                                 f"{LOADED:.0%} of its peak")
     out["separation_samples"] = int(ds.separated.sum())
     for key in ("steps", "steps_per_second", "wall_time", "max_residual", "spectral_radius",
                 "omega_dt_max", "warnings"):

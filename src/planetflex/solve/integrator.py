@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, Literal
@@ -194,7 +195,7 @@ ChunkCallback = Callable[[IntegrationResult], None]
 ProgressCallback = Callable[[Progress], None]
 
 
-class Integrator:
+class Integrator(ABC):
     """Base of the schemes: the time loop (module docstring).
 
     Subclasses implement :meth:`_propagator` (the constant part's step map) and
@@ -219,8 +220,10 @@ class Integrator:
         self.propagator: LinearPropagator = self._propagator(self.basis, self.diagonal)
 
     # ------------------------------------------------------------------ scheme hooks
+    @abstractmethod
     def _propagator(self, basis: ModalBasis, diagonal: bool) -> LinearPropagator:
-        raise NotImplementedError("a scheme must define its constant-part step map")
+        """The constant part's step map of the scheme (PIM: the 2^N exponential; Newmark/HHT:
+        the modal amplification matrices)."""
 
     def _initial_state(self, z: FloatArray, zd: FloatArray, g0: FloatArray) -> FloatArray:
         """Stacked modal state (rows, n) at the start, given the start modal force."""
