@@ -14,6 +14,7 @@ from planetflex.cli import (
     geometry_cmd,
     init_cmd,
     modes_cmd,
+    plot_cmd,
     quasistatic_cmd,
     run_cmd,
     study_cmd,
@@ -39,7 +40,7 @@ def _root() -> None:
 
 
 for _module in (init_cmd, geometry_cmd, tvms_cmd, modes_cmd, quasistatic_cmd, run_cmd,
-                study_cmd):
+                plot_cmd, study_cmd):
     _module.register(app)
 
 
