@@ -1,7 +1,7 @@
 """The complete input model of a planetary stage (one TOML file).
 
 Sections: ``gears``, ``bearings``, ``shaft``, ``inertias``, ``damping``, ``pin_errors``,
-``loads``, ``solver``, ``fe``. Every field has a default: an empty file is the paper's
+``tooth_errors``, ``loads``, ``solver``, ``fe``. Every field has a default: an empty file is the paper's
 5-planet wind-turbine stage (Tables 2 and 3, T0 = 4e6 N*m).
 """
 
@@ -15,7 +15,15 @@ from planetflex.config.gears import Gears
 from planetflex.config.loads import Loads
 from planetflex.config.lumped import Lumped
 from planetflex.config.solver import Solver
-from planetflex.config.system import Bearings, Damping, Inertias, PinErrors, Rigid, Shaft
+from planetflex.config.system import (
+    Bearings,
+    Damping,
+    Inertias,
+    PinErrors,
+    Rigid,
+    Shaft,
+    ToothErrors,
+)
 
 
 class Config(Strict):
@@ -29,6 +37,7 @@ class Config(Strict):
     inertias: Inertias = Inertias()
     damping: Damping = Damping()
     pin_errors: PinErrors = PinErrors()
+    tooth_errors: ToothErrors = ToothErrors()
     loads: Loads = Loads()
     solver: Solver = Solver()
     fe: Flexible = Flexible()
@@ -43,4 +52,21 @@ class Config(Strict):
             if v and len(v) != n:
                 raise fail(f"pin_errors.{name}", v,
                            f"must have one entry per planet (gears.planets = {n})")
+        g, te = self.gears, self.tooth_errors
+        for name, count, what in (("sun", g.sun.teeth, "gears.sun.teeth"),
+                                  ("ring", g.ring.teeth, "gears.ring.teeth")):
+            v = getattr(te, name)
+            if v and len(v) != count:
+                raise fail(f"tooth_errors.{name}", f"{len(v)} entries",
+                           f"must have one entry per tooth ({what} = {count})")
+        for name in ("planet_sun_flank", "planet_ring_flank"):
+            rows = getattr(te, name)
+            if rows and len(rows) != n:
+                raise fail(f"tooth_errors.{name}", f"{len(rows)} lists",
+                           f"must have one list per planet (gears.planets = {n})")
+            for i, row in enumerate(rows):
+                if len(row) != g.planet.teeth:
+                    raise fail(f"tooth_errors.{name}[{i}]", f"{len(row)} entries",
+                               f"must have one entry per planet tooth (gears.planet.teeth = "
+                               f"{g.planet.teeth})")
         return self

@@ -13,6 +13,7 @@ so a violation is a one-line input error naming the key.
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 from pydantic import Field, model_validator
@@ -180,6 +181,51 @@ class PinErrors(Strict):
     radial: list[float] = Field(default_factory=list, description="per planet [m]")
     tangential: list[float] = Field(default_factory=list, description=(
         "per planet [m], positive in the direction of carrier rotation"))
+
+
+def _check_errors(key: str, values: list[float]) -> None:
+    for j, v in enumerate(values):
+        if not (math.isfinite(v) and abs(v) <= MAX_TOOTH_ERROR):
+            raise fail(f"{key}[{j}]", v, f"must be finite with |e| <= {MAX_TOOTH_ERROR:g} m")
+
+
+#: largest accepted tooth flank error [m] (far beyond any real gear: a typing error in units)
+MAX_TOOTH_ERROR = 1e-3
+
+
+class ToothErrors(Strict):
+    """Per-tooth flank errors [m] along the flank normal (DESIGN.md 3.3), for the RM and
+    RFCDM: ``e > 0`` is material missing on the loaded flank, a gap the mesh closes before
+    that tooth carries load; ``e < 0`` excess material. Empty lists: no errors. A slice's gap
+    is the sum of the errors of the two teeth in contact. Numbering (docs/model.md,
+    ``gearmesh.engagement``): sun teeth clockwise from tooth 1, the one in planet 1's sun
+    slot 1 at theta_c = 0; ring teeth counter-clockwise from ring tooth 1; planet teeth
+    counter-clockwise from tooth 1, the one in its sun slot 1 at theta_c = 0.
+    """
+
+    sun: list[float] = Field(default_factory=list, description=(
+        "per sun tooth (zs entries), the flank that meshes with the planets [m]"))
+    ring: list[float] = Field(default_factory=list, description=(
+        "per ring tooth (zr entries), the flank that meshes with the planets [m]"))
+    planet_sun_flank: list[list[float]] = Field(default_factory=list, description=(
+        "per planet, per planet tooth (Np lists of zp): the flank that meshes with the sun [m]"))
+    planet_ring_flank: list[list[float]] = Field(default_factory=list, description=(
+        "per planet, per planet tooth (Np lists of zp): the flank that meshes with the "
+        "ring [m]"))
+
+    @model_validator(mode="after")
+    def _finite(self) -> ToothErrors:
+        _check_errors("sun", self.sun)
+        _check_errors("ring", self.ring)
+        for name in ("planet_sun_flank", "planet_ring_flank"):
+            for i, row in enumerate(getattr(self, name)):
+                _check_errors(f"{name}[{i}]", row)
+        return self
+
+    @property
+    def any(self) -> bool:
+        """True if any error is given."""
+        return bool(self.sun or self.ring or self.planet_sun_flank or self.planet_ring_flank)
 
 
 class RigidCarrier(Strict):

@@ -109,7 +109,10 @@ class GearMeshModel:
     stiffness: PairStiffness
     damping_ratio: float = 0.0
     damping_frequency: float = 1.0          # rad/s: c = (2 zeta / omega_ref) k
-    errors: tuple[FloatArray, FloatArray] | None = None  # per sun tooth, per ring tooth [m]
+    #: per-tooth flank errors [m] (e > 0: material missing): (sun (zs,), ring (zr,)) and
+    #: optionally (planet sun flanks (Np, zp), planet ring flanks (Np, zp)); a slice's gap
+    #: is the sum over its two teeth
+    errors: tuple[FloatArray, ...] | None = None
     use_spin_deviation: bool = False
     partial_edges: bool = True
     #: "auto": the compiled kernel (:mod:`planetflex.gearmesh.kernels`) when the stiffness is
@@ -211,7 +214,23 @@ class GearMeshModel:
             ds[:, RING, :, :6] = self.dofs.ring_dofs[0]
         self._gear_vecs = np.stack([n, self._mom_a0, self._mom_a1, self._m_p1])  # (4, 2, 3)
         self._sun_offset = bool(np.any(self.dofs.sun_centre != 0.0))
+        self._check_errors()
         self._setup_kernel()
+
+    def _check_errors(self) -> None:
+        """Shapes of the per-tooth error tables."""
+        if self.errors is None:
+            return
+        g = self.engagement.geometry
+        shapes = [(g.sun.teeth,), (g.ring.teeth,), (self._np, g.planet.teeth),
+                  (self._np, g.planet.teeth)]
+        if len(self.errors) not in (2, 4):
+            raise ValueError("errors: expected (sun, ring) or (sun, ring, planet sun flanks, "
+                             "planet ring flanks)")
+        for a, shape in zip(self.errors, shapes, strict=False):
+            if np.shape(a) != shape:
+                raise ValueError(f"errors: a table of shape {np.shape(a)} where {shape} is "
+                                 f"needed")
 
     def _setup_kernel(self) -> None:
         """Constants and buffers of the compiled evaluation (``backend``)."""
@@ -370,12 +389,20 @@ class GearMeshModel:
         self._vectors(theta_c, out)
 
     def _errors(self, teeth: dict[str, NDArray[np.int64]]) -> FloatArray:
-        """Per-tooth gap errors: ``errors[0][sun tooth - 1]`` and ``errors[1][ring tooth - 1]``."""
+        """Per-slice gap errors: ``errors[0][sun tooth - 1]`` (sun mesh) and
+        ``errors[1][ring tooth - 1]`` (ring mesh), plus the planet's own tooth,
+        ``errors[2][i, planet tooth - 1]`` and ``errors[3][i, planet tooth - 1]``."""
         assert self.errors is not None
         err = np.zeros((self._np, 2, self._L, self._nk))
         es, er = self.errors[0], self.errors[1]
-        err[:, SUN] = np.asarray(es)[teeth["sun"] - 1][..., None]
-        err[:, RING] = np.asarray(er)[teeth["ring"] - 1][..., None]
+        gap = np.zeros((self._np, 2, self._L))
+        gap[:, SUN] = np.asarray(es)[teeth["sun"] - 1]
+        gap[:, RING] = np.asarray(er)[teeth["ring"] - 1]
+        if len(self.errors) == 4:
+            rows = np.arange(self._np)[:, None]
+            gap[:, SUN] += np.asarray(self.errors[2])[rows, teeth["planet_sun"] - 1]
+            gap[:, RING] += np.asarray(self.errors[3])[rows, teeth["planet_ring"] - 1]
+        err[...] = gap[..., None]
         return err
 
     def _vectors(self, theta_c: float, out: SliceState) -> None:

@@ -280,8 +280,24 @@ def rm_mesh(cfg: Config, geom: StageGeometry) -> Callable[[DofMap], MeshModel]:
         d = cfg.damping
         return GearMeshModel(eng, dofs, tvms_stiffness(curves, capacity),
                              damping_ratio=d.mesh_ratio,
-                             damping_frequency=2.0 * math.pi * d.reference_frequency_hz)
+                             damping_frequency=2.0 * math.pi * d.reference_frequency_hz,
+                             errors=tooth_error_tables(cfg, geom))
     return factory
+
+
+def tooth_error_tables(cfg: Config, geom: StageGeometry) -> tuple[FloatArray, ...] | None:
+    """``tooth_errors`` as the mesh model's tables (sun, ring, planet sun flanks, planet ring
+    flanks), zeros where a list is empty; None without errors."""
+    te = cfg.tooth_errors
+    if not te.any:
+        return None
+    npl, zp = geom.planets, geom.planet.teeth
+
+    def table(v: list[float] | list[list[float]], shape: tuple[int, ...]) -> FloatArray:
+        return np.asarray(v, dtype=float).reshape(shape) if v else np.zeros(shape)
+
+    return (table(te.sun, (geom.sun.teeth,)), table(te.ring, (geom.ring.teeth,)),
+            table(te.planet_sun_flank, (npl, zp)), table(te.planet_ring_flank, (npl, zp)))
 
 
 def build_system(cfg: Config, model: ModelName = "lpm", ring: Component | None = None,
@@ -291,6 +307,9 @@ def build_system(cfg: Config, model: ModelName = "lpm", ring: Component | None =
     model factory (default: constant springs for the LPM, the multi-tooth process for RM)."""
     geom = stage_geometry(cfg.gears)
     dm = DofMap(stage_bodies(cfg, geom, ring, carrier))
+    if model == "lpm" and mesh is None and cfg.tooth_errors.any:
+        raise InputError("tooth_errors", "given", "the LPM has one constant spring per mesh "
+                         "and no teeth; tooth errors need --model rm or rfcdm")
     factory = mesh if mesh is not None else (lpm_mesh(cfg, geom) if model == "lpm"
                                              else rm_mesh(cfg, geom))
     info: dict[str, object] = {
