@@ -4,6 +4,7 @@ linear law the slice loads go negative (tension), as in the paper's Fig. 34."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 import xarray as xr
 
@@ -11,11 +12,13 @@ from planetflex.config import load_config
 from planetflex.solve.driver import run_dynamics
 
 
-def _run(contact_loss: bool) -> xr.Dataset:
+def _run(contact_loss: bool, allowance: float = 0.0) -> xr.Dataset:
     cfg = load_config(overrides={
         "solver.start": "quasistatic", "solver.output_every": 2, "gears.stiffness.slices": 10,
         "solver.contact_loss": contact_loss, "loads.profile": "custom",
-        "loads.profile_time": [0.0, 0.03, 0.035], "loads.profile_torque": [1.0, 1.0, 0.01]})
+        "loads.profile_time": [0.0, 0.03, 0.035], "loads.profile_torque": [1.0, 1.0, 0.01],
+        **{f"gears.{g}.tooth_thickness_allowance": allowance
+           for g in ("sun", "planet", "ring")}})
     return run_dynamics(cfg, "rm", duration=0.1)
 
 
@@ -49,3 +52,29 @@ def test_input_torque_follows_profile(with_loss: xr.Dataset) -> None:
     tin = with_loss.input_torque
     assert float(tin.sel(time=0.02, method="nearest")) == pytest.approx(4e6)
     assert float(tin.sel(time=0.06, method="nearest")) == pytest.approx(4e4)
+
+
+def _max_gap(ds: xr.Dataset) -> np.ndarray:
+    """Largest drive-flank separation of in-window slices, per mesh [m]."""
+    gap = -ds.slice_deflection.where(ds.slice_stiffness > 0)
+    return gap.max(("time", "planet", "slot", "slice")).values
+
+
+def test_coast_contact_flagged_beyond_the_backlash(with_loss: xr.Dataset) -> None:
+    """Zero allowances: zero-backlash geometry (the shifts set the centre distance), so every
+    separation of the drop is flagged; with 0.2 mm allowances on every gear (normal backlash
+    grows by 2 x 0.2 mm x cos 20 deg = 0.376 mm) the ring-planet separations (tens of um)
+    stay inside it, while the sun-planet drive flanks, with no coast flank to stop the
+    overrunning sun, open by millimetres and are flagged (docs/model.md)."""
+    jb = with_loss.backlash.values
+    assert abs(jb[0]) < 1e-12 and 0 <= jb[1] < 1e-6
+    flagged = with_loss.coast_contact.any(("time", "planet")).values > 0
+    assert np.all(flagged)
+    assert np.all(_max_gap(with_loss) > jb)
+    wide = _run(True, allowance=2e-4)
+    jw = wide.backlash.values
+    np.testing.assert_allclose(jw - jb, 2 * 2e-4 * np.cos(np.radians(20.0)), rtol=1e-9)
+    gap = _max_gap(wide)
+    assert gap[1] < jw[1] and int(wide.coast_contact.sel(mesh="ring_planet").sum()) == 0
+    assert gap[0] > jw[0] and int(wide.coast_contact.sel(mesh="sun_planet").sum()) > 0
+    assert "coast flanks would touch" in wide.attrs["warnings"]

@@ -40,6 +40,8 @@ def summary(ds: Any) -> dict[str, Any]:
     out["load_sharing_basis"] = (f"samples whose mean mesh load is at least "
                                  f"{LOADED:.0%} of its peak")
     out["separation_samples"] = int(ds.separated.sum())
+    if "coast_contact" in ds:
+        out["coast_contact_samples"] = int(ds.coast_contact.sum())
     for key in ("steps", "steps_per_second", "wall_time", "max_residual", "spectral_radius",
                 "omega_dt_max", "warnings"):
         if key in ds.attrs:

@@ -20,6 +20,8 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
 MESHES = ["sun_planet", "ring_planet"]
+#: separations within this much of the backlash are not flagged as coast contact [m]
+COAST_TOLERANCE = 1e-7
 
 
 @dataclass(frozen=True)
@@ -56,11 +58,15 @@ def build_dataset(*, sample_dim: str, samples: FloatArray, q: FloatArray, qd: Fl
                   slice_window: NDArray[np.bool_], positions: FloatArray,
                   teeth: dict[str, NDArray[np.int64]], slice_z: FloatArray,
                   input_torque: FloatArray | None = None, load_torque: FloatArray | None = None,
+                  backlash: tuple[float, float] | None = None,
                   attrs: dict[str, Any] | None = None) -> xr.Dataset:
     """The results Dataset of docs/results.md.
 
     ``slice_*`` arrays are (ns, Np, 2, L, Nk); ``positions`` (ns, Np, 2, L); ``teeth`` has
     ``sun``, ``ring`` (ns, Np, L) and ``planet_sun``, ``planet_ring`` (ns, Np, L).
+    ``backlash`` (sun-planet, ring-planet normal backlash [m]) adds ``backlash`` and
+    ``coast_contact``: an in-window slice separated by more than the backlash (plus
+    :data:`COAST_TOLERANCE`), where the coast flanks would touch (not modelled).
     """
     ns = samples.shape[0]
     npl, _, nslot, nk = slice_shape
@@ -121,6 +127,16 @@ def build_dataset(*, sample_dim: str, samples: FloatArray, q: FloatArray, qd: Fl
         data["carrier_speed"] = _var(th_d, (d,), "rad/s", "carrier speed")
         data["sun_speed"] = _var(maps.speed_ratio * th_d + qd[:, maps.load_index], (d,),
                                  "rad/s", "absolute speed of the load node")
+    if backlash is not None:
+        jb = np.asarray(backlash, dtype=float)
+        gap = -slice_delta.reshape(ns, *slice_shape)
+        over = slice_window.reshape(ns, *slice_shape) & (
+            gap > (jb + COAST_TOLERANCE)[None, None, :, None, None])
+        data["coast_contact"] = _var(over.any(axis=(-1, -2)).astype(np.int8),
+                                     (d, "planet", "mesh"), "1",
+                                     "drive-flank separation beyond the backlash (coast flanks "
+                                     "would touch; not modelled)")
+        data["backlash"] = _var(jb, ("mesh",), "m", "normal backlash (ISO 21771)")
     if input_torque is not None:
         data["input_torque"] = _var(input_torque, (d,), "N m", "input torque on the carrier")
     if load_torque is not None:

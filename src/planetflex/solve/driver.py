@@ -19,6 +19,7 @@ import xarray as xr
 from planetflex.config import Config, config_to_toml
 from planetflex.errors import InputError, SimulationError
 from planetflex.gearmesh.model import GearMeshModel
+from planetflex.gears.backlash import stage_backlash
 from planetflex.results.dataset import OutputMaps, build_dataset
 from planetflex.solve.contract import SliceState
 from planetflex.solve.quasistatic import QuasiStaticProblem, solve_angle
@@ -143,7 +144,7 @@ def run_quasistatic(cfg: Config, model: str | None = None, *, angles: np.ndarray
         slice_force=np.array(forces), slice_k=samp.k, slice_delta=np.array(deltas),
         slice_window=samp.window, positions=samp.u, teeth=samp.teeth, slice_z=e.z,
         input_torque=np.full(len(angles), tin), load_torque=np.full(len(angles), ts),
-        attrs=_attrs(cfg, name, analysis="quasistatic", status="completed", message=""))
+        backlash=stage_backlash(e.geometry), attrs=_attrs(cfg, name, analysis="quasistatic", status="completed", message=""))
 
 
 def check_time_step(system: SystemModel, dt: float, limit: float,
@@ -274,7 +275,8 @@ def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None =
             raise
     ds = dataset_from_integration(system, cfg, res, name, scheme)
     ds.attrs["omega_dt_max"] = omega_dt
-    ds.attrs["warnings"] = warn
+    coast = coast_contact_warning(ds)
+    ds.attrs["warnings"] = "; ".join(w for w in (warn, coast) if w)
     if writer is not None:
         import shutil
 
@@ -286,6 +288,18 @@ def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None =
             write_dataset(ds, Path(out_dir) / "results.nc")
         raise failure
     return ds
+
+
+def coast_contact_warning(ds: xr.Dataset) -> str:
+    """A one-line warning if the drive flanks separated by more than the backlash (where the
+    coast flanks would touch, which the model does not include); empty otherwise."""
+    if "coast_contact" not in ds or not int(ds.coast_contact.sum()):
+        return ""
+    n = int(ds.coast_contact.any(("planet", "mesh")).sum())
+    jb = [f"{1e6 * v:.2f}".replace("-0.00", "0.00") for v in ds.backlash.values]
+    return (f"the drive flanks separated by more than the backlash (sun-planet {jb[0]} um, "
+            f"ring-planet {jb[1]} um; set gears.*.tooth_thickness_allowance for the real "
+            f"one) at {n} samples: the coast flanks would touch, which is not modelled")
 
 
 def dataset_from_integration(system: SystemModel, cfg: Config, res: Any, model: str,
@@ -311,4 +325,4 @@ def dataset_from_integration(system: SystemModel, cfg: Config, res: Any, model: 
         maps=_maps(system, cfg), slice_shape=shape, slice_force=res.slice_force,
         slice_k=samp.k, slice_delta=delta, slice_window=samp.window, positions=samp.u,
         teeth=samp.teeth, slice_z=e.z, input_torque=res.input_torque,
-        load_torque=res.load_torque, attrs=attrs)
+        load_torque=res.load_torque, backlash=stage_backlash(e.geometry), attrs=attrs)
