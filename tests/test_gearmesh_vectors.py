@@ -11,16 +11,20 @@ import pytest
 from planetflex.components.base import rigid_node_map
 from planetflex.config import load_config
 from planetflex.gearmesh.engagement import RING, SUN, Engagement
-from planetflex.gearmesh.model import GearMeshModel, MeshDofs
+from planetflex.gearmesh.model import GearMeshModel, MeshDofs, tvms_stiffness
 from planetflex.gears.geometry import stage_geometry
+from planetflex.gears.tvms import single_pair_curve
 from planetflex.solve.contract import SliceState
 
 NP = 5
 
 
-def _model() -> tuple[GearMeshModel, int]:
-    """Synthetic layout: sun 0-5 (global), ring 6-11 (rigid, global), planets 12.. (frames)."""
-    geo = stage_geometry(load_config().gears)
+def _model(compiled: bool = False) -> tuple[GearMeshModel, int]:
+    """Synthetic layout: sun 0-5 (global), ring 6-11 (rigid, global), planets 12.. (frames).
+    ``compiled``: the tabulated TVMS, so that the compiled kernel evaluates (else the numpy
+    array form with a constant stiffness)."""
+    cfg = load_config()
+    geo = stage_geometry(cfg.gears)
     eng = Engagement.build(geo, 8)
     zr = geo.ring.teeth
     phi = geo.ring_tooth1_angle + 2 * np.pi * np.arange(zr) / zr
@@ -29,7 +33,13 @@ def _model() -> tuple[GearMeshModel, int]:
     dofs = MeshDofs(sun=np.arange(6), planets=12 + np.arange(6 * NP).reshape(NP, 6),
                     ring_dofs=np.tile(np.arange(6, 12), (zr, 1)), ring_T=ring_T,
                     ring_nodes=nodes, sun_centre=np.zeros(3))
-    model = GearMeshModel(eng, dofs, stiffness=lambda m, s, out: out.fill(1e10))
+    if compiled:
+        curves = (single_pair_curve(geo, "sun_planet", cfg.gears),
+                  single_pair_curve(geo, "ring_planet", cfg.gears))
+        model = GearMeshModel(eng, dofs, tvms_stiffness(curves, NP * eng.slots * 8))
+        assert model._compiled
+    else:
+        model = GearMeshModel(eng, dofs, stiffness=lambda m, s, out: out.fill(1e10))
     return model, 12 + 6 * NP
 
 
@@ -51,9 +61,10 @@ def _rigid_motion(theta_c: float, n: int, t: np.ndarray, rot: np.ndarray,
     return q
 
 
+@pytest.mark.parametrize("compiled", [False, True])
 @pytest.mark.parametrize("theta_c", [0.0, 1.234, 100.0])
-def test_rigid_body_motion_gives_no_deflection(theta_c: float) -> None:
-    model, n = _model()
+def test_rigid_body_motion_gives_no_deflection(theta_c: float, compiled: bool) -> None:
+    model, n = _model(compiled)
     st = SliceState.empty(model.n_slices, model.width)
     model.evaluate(theta_c, np.zeros(n), st)
     geo = model.engagement.geometry
