@@ -28,6 +28,7 @@ def test_run_writes_results(tmp_path: Path) -> None:
     assert data["max_residual"] <= 1e-8
     # K_gamma = Np max F / sum F >= 1 by definition; taken over the loaded samples
     assert data["load_sharing_max"] >= 1.0 and "load_sharing_basis" in data
+    assert isinstance(data.get("warnings", []), list)       # one string per warning
     ds = xr.open_dataset(out / "results.nc")
     for dim in ("time", "planet", "mesh", "slot", "slice", "ring_tooth", "hole"):
         assert dim in ds.dims

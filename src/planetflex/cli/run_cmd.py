@@ -43,9 +43,11 @@ def summary(ds: Any) -> dict[str, Any]:
     if "coast_contact" in ds:
         out["coast_contact_samples"] = int(ds.coast_contact.sum())
     for key in ("steps", "steps_per_second", "wall_time", "max_residual", "spectral_radius",
-                "omega_dt_max", "warnings"):
+                "omega_dt_max"):
         if key in ds.attrs:
             out[key] = ds.attrs[key]
+    if "warnings" in ds.attrs:
+        out["warnings"] = [w for w in str(ds.attrs["warnings"]).splitlines() if w]
     return out
 
 
@@ -150,8 +152,8 @@ def register(app: typer.Typer) -> None:
             print_json(data)
             return
         plots = data.pop("plots")
-        warning = data.pop("warnings", "")
+        warning = data.pop("warnings", [])
         print_summary(data, f"run - {cfg.title}")
-        if warning:
-            typer.echo(f"warning: {warning}", err=True)
+        for line in warning:
+            typer.echo(f"warning: {line}", err=True)
         typer.echo(f"wrote {path} and {len(plots)} plots in {out}")

@@ -276,7 +276,7 @@ def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None =
     ds = dataset_from_integration(system, cfg, res, name, scheme)
     ds.attrs["omega_dt_max"] = omega_dt
     coast = coast_contact_warning(ds)
-    ds.attrs["warnings"] = "; ".join(w for w in (warn, coast) if w)
+    ds.attrs["warnings"] = "\n".join(w for w in (warn, coast) if w)   # one per line
     if writer is not None:
         import shutil
 
