@@ -41,7 +41,9 @@ class SliceState:
 
     Arrays are preallocated once and refilled in place by :meth:`MeshModel.evaluate`
     (the time step allocates nothing). Inactive slices have ``k = c = 0``; their ``dofs``
-    and ``V`` may be anything finite.
+    and ``V`` may be anything finite. Callers treat a filled state as read-only: a mesh
+    model may leave ``dofs`` and ``e`` of a buffer it filled before untouched while they
+    cannot have changed (the multi-tooth model rewrites them on tooth changes only).
     """
 
     dofs: IntArray          # (n, width) generalized-coordinate indices
