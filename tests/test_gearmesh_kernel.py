@@ -136,3 +136,13 @@ def test_unknown_backend_is_refused() -> None:
     dofs, _ = _dofs("rigid")
     with pytest.raises(ValueError, match="backend"):
         GearMeshModel(eng, dofs, tvms_stiffness(curves, 10), backend="fortran")  # type: ignore[arg-type]
+
+
+def test_non_contiguous_slice_state_is_refused() -> None:
+    """The kernel writes through reshaped views: a strided buffer would silently get a copy."""
+    fast, _, n = _pair("rigid")
+    st = SliceState.empty(fast.n_slices, fast.width)
+    big = np.zeros((fast.n_slices, 2 * fast.width))
+    st.V = big[:, ::2]
+    with pytest.raises(ValueError, match="C-contiguous"):
+        fast.evaluate(0.1, np.zeros(n), st)

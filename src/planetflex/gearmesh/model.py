@@ -318,6 +318,10 @@ class GearMeshModel:
         npl, L, nk = self._np, self._L, self._nk
         h = self._h
         partial = self.partial_edges and h > 0
+        fresh = not any(b is out.dofs for b in self._dofs_written)
+        if fresh and not all(a.flags.c_contiguous for a in (out.k, out.c, out.V, out.e,
+                                                           out.dofs)):
+            raise ValueError("SliceState arrays must be C-contiguous (SliceState.empty)")
         kernels.fill_slices(
             float(theta_c), self.u, self._shift, self.engagement.path, h if partial else 1.0,
             partial, k0, dk, inv_h, last, stride, self._k_factor,
@@ -328,7 +332,7 @@ class GearMeshModel:
             out.V.reshape(npl, 2, L, nk, self.width))
         # dofs and gap errors change only when a slot takes a new tooth (integrators may
         # alternate several slice-state buffers: each is written once per tooth change)
-        if not any(b is out.dofs for b in self._dofs_written):
+        if fresh:
             out.dofs.reshape(npl, 2, L, nk, self.width)[...] = self._dofs_slot[:, :, :, None, :]
             out.e[:] = self._e_slot.reshape(-1)
             self._dofs_written.append(out.dofs)
