@@ -24,17 +24,22 @@ meshes (0: sun-planet, 1: ring-planet), slots and slices, and fills preallocated
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planetflex.gears.geometry import StageGeometry
+from planetflex.gears.involute import inv as _inv_array
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 SUN, RING = 0, 1
+
+
+def _inv(alpha: float) -> float:
+    return float(_inv_array(alpha))
 
 
 def slice_positions_z(face_width: float, slices: int) -> FloatArray:
@@ -61,6 +66,9 @@ class Engagement:
     seed_ring: IntArray         # (Np,) 0-based ring tooth in the planet's ring slot 1 at 0
     seed_ring_offset: IntArray  # (Np,) entry count of ring slot 1 at theta_c = 0
     planet_ring_offset: IntArray  # (Np,) planet tooth (0-based) = c_ring + this
+    #: +1: the drive flanks; -1: the coast flanks, seen as the drive flanks of the stage
+    #: turned by pi about each planet's radial axis (:meth:`build_coast`)
+    direction: int = 1
 
     @classmethod
     def build(cls, geo: StageGeometry, slices: int) -> Engagement:
@@ -95,6 +103,39 @@ class Engagement:
                    seed_ring=seed_ring, seed_ring_offset=ring_off,
                    planet_ring_offset=(k0 + d).astype(np.int64))
 
+    @classmethod
+    def build_coast(cls, geo: StageGeometry, slices: int) -> Engagement:
+        """Engagement of the coast flanks (the other side of every tooth).
+
+        Turning the stage by pi about planet i's radial axis (x, y, z) -> (x, -y, -z) maps
+        it onto itself with the rotations reversed and every tooth's coast flank onto a drive
+        flank. So the coast contacts are the drive contacts of that mirrored stage, whose
+        planet angle is -vartheta: slot phase ``phi' = -vartheta + gamma' + 2 pi (l-1)/zp``.
+        A planet tooth centred at chi crosses the sun line of action at the roll
+        ``u = r_bp (K_s - chi)`` from the start of active contact, and the ring line at
+        ``u = r_bp (K_r - chi)``, with ``K_s = pi + alpha_ws + psi_bp - rho_s0/r_bp`` and
+        ``K_r = rho_r0/r_bp - alpha_wr - psi_bp`` (rho_*0 the planet's roll at the start of
+        active contact, psi_bp its base half-thickness angle, nominal thickness: the coast
+        contact of a zero-backlash mesh); mirroring chi -> -chi gives
+        ``gamma' = 2 K - gamma`` for each mesh. Tooth numbers of this engagement count the
+        mirrored stage's teeth and are not the real ones.
+        """
+        drive = cls.build(geo, slices)
+        p = geo.planet
+        st_nominal = p.transverse_module * (math.pi / 2 + 2 * p.profile_shift
+                                             * math.tan(p.normal_pressure_angle))
+        psi_b = st_nominal / (2 * p.reference_radius) + _inv(p.transverse_pressure_angle)
+        rbp = p.base_radius
+        k_s = (math.pi + geo.sun_planet.operating_pressure_angle + psi_b
+               - geo.sun_planet.roll_start[1] / rbp)
+        k_r = geo.ring_planet.roll_start[1] / rbp - geo.ring_planet.operating_pressure_angle - psi_b
+        l_off = 2 * math.pi / p.teeth * np.arange(drive.slots)
+        phase = np.empty_like(drive.phase)
+        phase[:, SUN, :] = (2 * k_s - geo.phase_sun)[:, None] + l_off[None, :]
+        phase[:, RING, :] = (2 * k_r - (geo.phase_ring + geo.phase_sun_ring))[:, None] \
+            + l_off[None, :]
+        return replace(drive, phase=phase, direction=-1)
+
     @property
     def pitch_angle(self) -> float:
         """Planet angular pitch 2 pi / zp."""
@@ -109,8 +150,8 @@ class Engagement:
         return base
 
     def slot_phase(self, vartheta: FloatArray) -> FloatArray:
-        """phi = vartheta_i + gamma + 2 pi (l-1)/zp, shape (Np, 2, L)."""
-        return vartheta[:, None, None] + self.phase
+        """phi = direction vartheta_i + gamma + 2 pi (l-1)/zp, shape (Np, 2, L)."""
+        return self.direction * vartheta[:, None, None] + self.phase
 
     def positions(self, vartheta: FloatArray, out: FloatArray | None = None) -> FloatArray:
         """u [m] of every slot, shape (Np, 2, L), floored modulo into [0, L p_b)."""
