@@ -92,3 +92,101 @@ def test_coast_slot_positions_by_flank_intersection(geom: StageGeometry, planet:
 
 def _wrapv(x: np.ndarray, period: float) -> np.ndarray:
     return np.mod(x + period / 2, period) - period / 2
+
+
+# ------------------------------------------------------------------ mesh vectors
+NP = 5
+SLICES = 6
+
+
+def _models(geom: StageGeometry):  # noqa: ANN202
+    """Drive and coast models on an identity ring (every tooth node its own six coordinates):
+    sun 0-5, planets 6.., ring nodes after."""
+    from planetflex.gearmesh.model import GearMeshModel, MeshDofs, tvms_stiffness
+    from planetflex.gears.tvms import single_pair_curve
+
+    cfg = load_config()
+    zr = geom.ring.teeth
+    phi = geom.ring_tooth1_angle + 2 * np.pi * np.arange(zr) / zr
+    nodes = geom.ring.reference_radius * np.stack([np.cos(phi), np.sin(phi), 0 * phi], axis=1)
+    n0 = 6 + 6 * NP
+    dofs = MeshDofs(sun=np.arange(6), planets=6 + np.arange(6 * NP).reshape(NP, 6),
+                    ring_dofs=n0 + np.arange(6 * zr).reshape(zr, 6),
+                    ring_T=np.tile(np.eye(6), (zr, 1, 1)), ring_nodes=nodes,
+                    sun_centre=np.zeros(3))
+    curves = (single_pair_curve(geom, "sun_planet", cfg.gears),
+              single_pair_curve(geom, "ring_planet", cfg.gears))
+    cap = NP * 2 * SLICES
+    drive = GearMeshModel(Engagement.build(geom, SLICES), dofs, tvms_stiffness(curves, cap))
+    coast = GearMeshModel(Engagement.build_coast(geom, SLICES), dofs,
+                          tvms_stiffness(curves, cap), flank="coast", gap=(1e-4, 2e-4))
+    return drive, coast, n0 + 6 * zr
+
+
+def test_geometric_ring_teeth_match_the_tooth_counts(geom: StageGeometry) -> None:
+    """The rule that numbers the coast flanks' ring teeth reproduces the drive flanks'
+    tooth counting (seeds and entry counts) for every slot, over several tooth changes."""
+    from planetflex.solve.contract import SliceState
+
+    drive, _, n = _models(geom)
+    st = SliceState.empty(drive.n_slices, drive.width)
+    for th in np.linspace(0.0, 0.5, 41):
+        drive.evaluate(float(th), np.zeros(n), st)
+        np.testing.assert_array_equal(drive.ring_teeth_by_geometry(float(th)) + 1,
+                                      drive.last_teeth["ring"])
+
+
+@pytest.mark.parametrize("theta_c", [0.0, 1.234, 100.0])
+def test_coast_vectors_rigid_body_invariance(geom: StageGeometry, theta_c: float) -> None:
+    from planetflex.solve.contract import SliceState
+
+    _, coast, n = _models(geom)
+    st = SliceState.empty(coast.n_slices, coast.width)
+    coast.evaluate(theta_c, np.zeros(n), st)
+    assert np.count_nonzero(st.k) > 0
+    a = geom.center_distance
+    zr = geom.ring.teeth
+    for t, rot in [(np.array([1e-3, 0, 0]), np.zeros(3)), (np.array([0, 1e-3, 0]), np.zeros(3)),
+                   (np.array([0, 0, 1e-3]), np.zeros(3)), (np.zeros(3), np.array([1e-3, 0, 0])),
+                   (np.zeros(3), np.array([0, 1e-3, 0])), (np.zeros(3), np.array([0, 0, 1e-3]))]:
+        q = np.zeros(n)
+        q[0:3], q[3:6] = t, rot
+        for i, psi in enumerate(geom.planet_angles):
+            ang = psi + theta_c
+            R = np.array([[math.cos(ang), -math.sin(ang), 0], [math.sin(ang), math.cos(ang), 0],
+                          [0, 0, 1]])
+            c = a * np.array([math.cos(ang), math.sin(ang), 0.0])
+            q[6 + 6 * i:9 + 6 * i] = R.T @ (t + np.cross(rot, c))
+            q[9 + 6 * i:12 + 6 * i] = R.T @ rot
+        nodes = coast.dofs.ring_nodes
+        for j in range(zr):
+            base = 6 + 6 * NP + 6 * j
+            q[base:base + 3] = t + np.cross(rot, nodes[j])
+            q[base + 3:base + 6] = rot
+        delta = np.einsum("sw,sw->s", st.V, q[st.dofs])
+        assert np.max(np.abs(delta)) < 1e-12, (t, rot)
+
+
+def test_planet_spin_closes_the_coast_as_it_opens_the_drive(geom: StageGeometry) -> None:
+    """A planet spin d (about its own axis, in its frame) changes every drive slice's
+    deflection by -+ r_bp cos(beta_b) d and every coast slice's by the opposite amount;
+    the coast gap is the backlash given."""
+    from planetflex.solve.contract import SliceState
+
+    drive, coast, n = _models(geom)
+    sd = SliceState.empty(drive.n_slices, drive.width)
+    sc = SliceState.empty(coast.n_slices, coast.width)
+    drive.evaluate(0.37, np.zeros(n), sd)
+    coast.evaluate(0.37, np.zeros(n), sc)
+    q = np.zeros(n)
+    d = 1e-4
+    q[6 + 5] = d                                   # planet 1 spin
+    lever = geom.planet.base_radius * math.cos(geom.planet.base_helix_angle)
+    shape = (NP, 2, drive.engagement.slots, SLICES)
+    dd = np.einsum("sw,sw->s", sd.V, q[sd.dofs]).reshape(shape)[0]
+    dc = np.einsum("sw,sw->s", sc.V, q[sc.dofs]).reshape(shape)[0]
+    np.testing.assert_allclose(np.abs(dd), lever * d, rtol=1e-12)
+    np.testing.assert_allclose(dc, -dd, rtol=1e-12)
+    e = sc.e.reshape(shape)
+    assert np.all(e[:, SUN] == 1e-4) and np.all(e[:, RING] == 2e-4)
+    assert np.count_nonzero(sc.k.reshape(shape)[:, RING]) > 0

@@ -118,6 +118,13 @@ class GearMeshModel:
     #: "auto": the compiled kernel (:mod:`planetflex.gearmesh.kernels`) when the stiffness is
     #: a tabulated :func:`tvms_stiffness`, else the numpy array form; "numpy" forces the latter
     backend: str = "auto"
+    #: "drive" or "coast": the coast flanks, as the drive flanks of the stage turned by pi
+    #: about each planet's radial axis (engagement from :meth:`Engagement.build_coast`,
+    #: planet-frame vectors turned by that rotation); compiled backend only
+    flank: str = "drive"
+    #: coast flanks: the gap each slice closes before it carries load, per mesh (the
+    #: normal backlash, gears/backlash.py) [m]
+    gap: tuple[float, float] = (0.0, 0.0)
     n_slices: int = field(init=False)
     width: int = field(init=False)
     pair_size: int = field(init=False)
@@ -236,8 +243,17 @@ class GearMeshModel:
         """Constants and buffers of the compiled evaluation (``backend``)."""
         if self.backend not in ("auto", "numpy"):
             raise ValueError(f"backend {self.backend!r}: expected 'auto' or 'numpy'")
+        if self.flank not in ("drive", "coast"):
+            raise ValueError(f"flank {self.flank!r}: expected 'drive' or 'coast'")
         tables = getattr(self.stiffness, "tables", None)
         self._compiled = self.backend == "auto" and tables is not None
+        coast = self.flank == "coast"
+        if coast and (not self._compiled or self.engagement.direction != -1
+                      or self.errors is not None):
+            raise ValueError("flank 'coast' needs the compiled backend (a tabulated stiffness), "
+                             "Engagement.build_coast and no tooth errors")
+        if not coast and self.engagement.direction != 1:
+            raise ValueError("a coast-flank engagement needs flank = 'coast'")
         if tables is None or not self._compiled:
             return
         e = self.engagement
@@ -258,6 +274,15 @@ class GearMeshModel:
             if self._sun_offset else np.zeros(3)
         self._shift = np.ascontiguousarray(e.slice_shift, dtype=np.float64)
         self._e_slot = np.zeros((self._np, 2, self._L, self._nk))
+        self._vt_kernel = self._vartheta
+        if coast:
+            # turn every planet-frame vector by pi about the radial axis: (x, y, z) -> (x, -y, -z)
+            rx = np.array([1.0, -1.0, -1.0])
+            self._gear_vecs = np.ascontiguousarray(self._gear_vecs * rx)
+            self._pvec = np.ascontiguousarray(self._pvec * np.concatenate([rx, rx]))
+            self._vt_kernel = np.zeros(self._np)
+            for m in (SUN, RING):
+                self._e_slot[:, m] = float(self.gap[m])
 
     # ------------------------------------------------------------------ geometry
     def contact_points(self, s: FloatArray) -> FloatArray:
@@ -311,9 +336,12 @@ class GearMeshModel:
         vt.fill(self._ratio * theta_c)
         if self.use_spin_deviation:
             vt -= q[self.dofs.planets[:, 5]]
-        if kernels.slot_positions(vt, self.engagement.phase, self._period, self._rbp, self.u,
+        vk = self._vt_kernel                  # the slot phase's angle: -vartheta on the coast
+        if vk is not vt:
+            np.negative(vt, out=vk)
+        if kernels.slot_positions(vk, self.engagement.phase, self._period, self._rbp, self.u,
                                   self._count):
-            self._new_teeth(vt)
+            self._new_teeth(vt, theta_c)
         k0, dk, inv_h, last, stride = self._tables
         npl, L, nk = self._np, self._L, self._nk
         h = self._h
@@ -337,11 +365,13 @@ class GearMeshModel:
             out.e[:] = self._e_slot.reshape(-1)
             self._dofs_written.append(out.dofs)
 
-    def _new_teeth(self, vartheta: FloatArray) -> None:
+    def _new_teeth(self, vartheta: FloatArray, theta_c: float) -> None:
         """A slot took a new tooth pair: tooth numbers, ring dofs of the slots, errors."""
         self._teeth = self.engagement.teeth(vartheta)
         self._last_entry = self._count.copy()
         self._dofs_written = []
+        if self.flank == "coast":            # the real ring teeth of the coast contacts
+            self._teeth = dict(self._teeth, ring=self.ring_teeth_by_geometry(theta_c) + 1)
         jt = self._teeth["ring"] - 1
         self._jt[...] = jt
         if self._ring_mode != "rigid":
@@ -349,6 +379,30 @@ class GearMeshModel:
             self._dofs_slot[:, RING, :, :w] = self.dofs.ring_dofs[jt]
         if self.errors is not None:
             self._e_slot[...] = self._errors(self._teeth)
+
+    def ring_teeth_by_geometry(self, theta_c: float) -> NDArray[np.int64]:
+        """0-based ring tooth of every ring slot (Np, L) at the last evaluation, from where
+        its pair will be in the middle of its window: the nearest ring tooth node (in angle
+        about the ring centre) to the mid-face contact point there. The ring does not turn
+        in the rolling reference, and a contact point lies within a quarter pitch of its
+        tooth's centre line, so the nearest node is the tooth (checked against the drive
+        flank's tooth counting in tests/test_coast_flanks.py)."""
+        e = self.engagement
+        g = e.geometry
+        u_mid = 0.5 * float(e.window[RING])
+        # slot position changes by direction r_bp (zr/zp) per radian of carrier rotation
+        rate = e.direction * self._rbp * g.ring.teeth / g.planet.teeth
+        dtheta = (u_mid - self.u[:, RING, :]) / rate                          # (Np, L)
+        s = u_mid - 0.5 * g.face_width * math.tan(g.planet.base_helix_angle)
+        p = self._base[RING] + s * self._dirn[RING]                           # drive frame
+        if self.flank == "coast":
+            p = p * np.array([1.0, -1.0, -1.0])
+        x, y = self._centre_dist + p[0], p[1]
+        ang = (self._psi[:, None] + theta_c + dtheta) + math.atan2(y, x)
+        nodes = self.dofs.ring_nodes
+        phi = np.arctan2(nodes[:, 1], nodes[:, 0])
+        diff = np.mod(ang[..., None] - phi[None, None, :] + math.pi, 2 * math.pi) - math.pi
+        return np.argmin(np.abs(diff), axis=-1).astype(np.int64)
 
     def _evaluate_numpy(self, theta_c: float, q: FloatArray, out: SliceState) -> None:
         """The array form of :meth:`evaluate` (the reference of the compiled kernel)."""
