@@ -190,3 +190,23 @@ def test_planet_spin_closes_the_coast_as_it_opens_the_drive(geom: StageGeometry)
     e = sc.e.reshape(shape)
     assert np.all(e[:, SUN] == 1e-4) and np.all(e[:, RING] == 2e-4)
     assert np.count_nonzero(sc.k.reshape(shape)[:, RING]) > 0
+
+
+def test_quasistatic_loads_unchanged_with_coast_flanks() -> None:
+    """Under the rated (positive) torque the coast flanks stay open: the quasi-static tooth
+    loads with coast flanks equal those without, and no coast flank carries load."""
+    from planetflex.solve.driver import run_quasistatic
+
+    base = {"solver.quasistatic_angles": 3, "gears.stiffness.slices": 10}
+    ref = run_quasistatic(load_config(overrides=base), "rm")
+    ds = run_quasistatic(load_config(overrides={**base, "solver.coast_flanks": True}), "rm")
+    np.testing.assert_allclose(ds.tooth_load.values, ref.tooth_load.values, rtol=1e-12,
+                               atol=1e-9 * float(ref.tooth_load.max()))
+    assert float(ds.coast_mesh_load.max()) == 0.0 and "coast_mesh_load" not in ref
+
+
+def test_coast_flanks_need_contact_loss() -> None:
+    from planetflex.errors import InputError
+
+    with pytest.raises(InputError, match="solver.coast_flanks = True: needs contact_loss"):
+        load_config(overrides={"solver.coast_flanks": True, "solver.contact_loss": False})

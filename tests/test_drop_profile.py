@@ -12,10 +12,11 @@ from planetflex.config import load_config
 from planetflex.solve.driver import run_dynamics
 
 
-def _run(contact_loss: bool, allowance: float = 0.0) -> xr.Dataset:
+def _run(contact_loss: bool, allowance: float = 0.0, coast: bool = False) -> xr.Dataset:
     cfg = load_config(overrides={
         "solver.start": "quasistatic", "solver.output_every": 2, "gears.stiffness.slices": 10,
-        "solver.contact_loss": contact_loss, "loads.profile": "custom",
+        "solver.contact_loss": contact_loss, "solver.coast_flanks": coast,
+        "loads.profile": "custom",
         "loads.profile_time": [0.0, 0.03, 0.035], "loads.profile_torque": [1.0, 1.0, 0.01],
         **{f"gears.{g}.tooth_thickness_allowance": allowance
            for g in ("sun", "planet", "ring")}})
@@ -78,3 +79,25 @@ def test_coast_contact_flagged_beyond_the_backlash(with_loss: xr.Dataset) -> Non
     assert gap[1] < jw[1] and int(wide.coast_contact.sel(mesh="ring_planet").sum()) == 0
     assert gap[0] > jw[0] and int(wide.coast_contact.sel(mesh="sun_planet").sum()) > 0
     assert "coast flanks would touch" in wide.attrs["warnings"]
+
+
+def test_coast_flanks_stop_the_separation_at_the_backlash() -> None:
+    """solver.coast_flanks: the same drop with 0.2 mm allowances. The sun overruns the
+    planets until its coast flanks hit: the drive-flank gap stops at the backlash plus the
+    coast flanks' own compression (load / mesh stiffness, about 16 um at 158 kN against
+    about 1e10 N/m), instead of millimetres; the coast flanks carry load, never tension; the
+    ring-planet meshes (gap well inside the backlash) never touch their coast flanks."""
+    ds = _run(True, allowance=2e-4, coast=True)
+    assert ds.attrs["status"] == "completed" and ds.attrs["max_residual"] <= 1e-8
+    jb = ds.backlash.values
+    gap = _max_gap(ds)
+    coast = ds.coast_mesh_load.max(("time", "planet")).values
+    assert coast[0] > 1e4 and coast[1] == 0.0
+    k_mesh = float(ds.mesh_stiffness.sel(mesh="sun_planet").isel(time=0).mean())
+    assert jb[0] < gap[0] < jb[0] + 2.0 * coast[0] / k_mesh
+    assert gap[1] < jb[1]
+    assert float(ds.coast_slice_force.min()) >= 0.0 and float(ds.slice_force.min()) >= 0.0
+    assert int(ds.coast_contact.sel(mesh="sun_planet").sum()) > 0
+    assert "coast flanks would touch" not in ds.attrs["warnings"]
+    # before the drop the coast flanks stay open
+    assert float(ds.coast_mesh_load.sel(time=slice(0.0, 0.03)).max()) == 0.0

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
-from planetflex.config.base import Strict
+from planetflex.config.base import Strict, fail
 
 
 class Solver(Strict):
@@ -25,6 +25,9 @@ class Solver(Strict):
         "start from rest (the paper) or from the quasi-static equilibrium at rated speed"))
     contact_loss: bool = Field(True, description=(
         "slices carry max(0, k*delta + c*ddelta) (true) or the linear law (false, the paper)"))
+    coast_flanks: bool = Field(False, description=(
+        "also model the coast flanks (the other side of every tooth, closing when the drive "
+        "flanks open by more than the backlash; needs contact_loss = true; RM and RFCDM)"))
     pim_order: int = Field(20, ge=4, le=40, description="N of the 2^N precise integration")
     pim_hold: Literal["average", "linear"] = Field("average", description=(
         "PIM hold of the non-constant forces over a step: average (r_k + r_k+1)/2 "
@@ -47,3 +50,10 @@ class Solver(Strict):
         "the mesh springs reach about 14 kHz, omega*dt = 2.7 at 3e-5 s (a local mode)"))
     quasistatic_angles: int = Field(250, ge=1, le=100000, description=(
         "carrier angles over one revolution for the quasi-static analysis"))
+
+    @model_validator(mode="after")
+    def _coast(self) -> Solver:
+        if self.coast_flanks and not self.contact_loss:
+            raise fail("coast_flanks", True, "needs contact_loss = true (the linear law lets "
+                                             "the drive flanks pull instead)")
+        return self

@@ -59,6 +59,7 @@ def build_dataset(*, sample_dim: str, samples: FloatArray, q: FloatArray, qd: Fl
                   teeth: dict[str, NDArray[np.int64]], slice_z: FloatArray,
                   input_torque: FloatArray | None = None, load_torque: FloatArray | None = None,
                   backlash: tuple[float, float] | None = None,
+                  coast_force: FloatArray | None = None,
                   attrs: dict[str, Any] | None = None) -> xr.Dataset:
     """The results Dataset of docs/results.md.
 
@@ -67,6 +68,9 @@ def build_dataset(*, sample_dim: str, samples: FloatArray, q: FloatArray, qd: Fl
     ``backlash`` (sun-planet, ring-planet normal backlash [m]) adds ``backlash`` and
     ``coast_contact``: an in-window slice separated by more than the backlash (plus
     :data:`COAST_TOLERANCE`), where the coast flanks would touch (not modelled).
+    ``coast_force`` (ns, n) the coast-flank slice forces when they are modelled
+    (``solver.coast_flanks``): ``coast_slice_force``, ``coast_tooth_load``,
+    ``coast_mesh_load``, and ``coast_contact`` is then where a coast flank carries load.
     """
     ns = samples.shape[0]
     npl, _, nslot, nk = slice_shape
@@ -127,15 +131,29 @@ def build_dataset(*, sample_dim: str, samples: FloatArray, q: FloatArray, qd: Fl
         data["carrier_speed"] = _var(th_d, (d,), "rad/s", "carrier speed")
         data["sun_speed"] = _var(maps.speed_ratio * th_d + qd[:, maps.load_index], (d,),
                                  "rad/s", "absolute speed of the load node")
+    if coast_force is not None:
+        cf = coast_force.reshape(ns, *slice_shape)
+        ct = cf.sum(axis=-1)
+        data["coast_slice_force"] = _var(cf, (d, "planet", "mesh", "slot", "slice"), "N",
+                                         "coast-flank slice normal force")
+        data["coast_tooth_load"] = _var(ct, (d, "planet", "mesh", "slot"), "N",
+                                        "coast-flank tooth-pair load (coast slots)")
+        data["coast_mesh_load"] = _var(ct.sum(axis=-1), (d, "planet", "mesh"), "N",
+                                       "coast-flank mesh load")
     if backlash is not None:
         jb = np.asarray(backlash, dtype=float)
         gap = -slice_delta.reshape(ns, *slice_shape)
         over = slice_window.reshape(ns, *slice_shape) & (
             gap > (jb + COAST_TOLERANCE)[None, None, :, None, None])
-        data["coast_contact"] = _var(over.any(axis=(-1, -2)).astype(np.int8),
-                                     (d, "planet", "mesh"), "1",
-                                     "drive-flank separation beyond the backlash (coast flanks "
-                                     "would touch; not modelled)")
+        if coast_force is None:
+            data["coast_contact"] = _var(over.any(axis=(-1, -2)).astype(np.int8),
+                                         (d, "planet", "mesh"), "1",
+                                         "drive-flank separation beyond the backlash (coast "
+                                         "flanks would touch; not modelled)")
+        else:
+            loaded = coast_force.reshape(ns, *slice_shape).sum(axis=(-1, -2)) > 0.0
+            data["coast_contact"] = _var(loaded.astype(np.int8), (d, "planet", "mesh"), "1",
+                                         "a coast flank carries load (coast flanks modelled)")
         data["backlash"] = _var(jb, ("mesh",), "m", "normal backlash (ISO 21771)")
     if input_torque is not None:
         data["input_torque"] = _var(input_torque, (d,), "N m", "input torque on the carrier")

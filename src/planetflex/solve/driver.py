@@ -80,6 +80,19 @@ class _SliceSamples:
     teeth: dict[str, np.ndarray]
 
 
+def _flanks(mesh: object, model: str, what: str) -> tuple[GearMeshModel, int]:
+    """The drive-flank model of the system's mesh process and its slice count (the coast
+    slices of a :class:`TwoFlankMesh` follow them)."""
+    from planetflex.gearmesh.flanks import TwoFlankMesh
+
+    if isinstance(mesh, TwoFlankMesh):
+        return mesh.drive, mesh.n_drive
+    if isinstance(mesh, GearMeshModel):
+        return mesh, mesh.n_slices
+    raise InputError("--model", model, f"{what} needs the multi-tooth mesh process (rm or "
+                     "rfcdm)")
+
+
 def _resample_mesh(mesh: GearMeshModel, thetas: np.ndarray, q: np.ndarray) -> _SliceSamples:
     """Slice stiffness, windows, slot positions and tooth numbers at the sampled states."""
     ns = thetas.size
@@ -114,9 +127,8 @@ def run_quasistatic(cfg: Config, model: str | None = None, *, angles: np.ndarray
     name = model or cfg.solver.model
     system = system if system is not None else build_model(cfg, name)
     mesh = system.mesh
-    if not isinstance(mesh, GearMeshModel):
-        raise InputError("--model", name, "the quasi-static tooth-load analysis needs the "
-                         "multi-tooth mesh process (rm or rfcdm)")
+    drive, nd = _flanks(mesh, name, "the quasi-static tooth-load analysis")
+    assert mesh is not None
     zs, zr = cfg.gears.sun.teeth, cfg.gears.ring.teeth
     tin = cfg.loads.rated_torque if input_torque is None else input_torque
     ts = tin * zs / (zs + zr)
@@ -135,16 +147,19 @@ def run_quasistatic(cfg: Config, model: str | None = None, *, angles: np.ndarray
         if progress is not None:
             progress({"done": i + 1, "total": len(angles), "theta_c": float(th)})
     q = np.array(qs)
-    samp = _resample_mesh(mesh, np.asarray(angles), q)
-    e = mesh.engagement
+    samp = _resample_mesh(drive, np.asarray(angles), q)
+    e = drive.engagement
     shape = (e.geometry.planets, 2, e.slots, e.slices)
+    f_all = np.array(forces)
     return build_dataset(
         sample_dim="angle", samples=np.asarray(angles, dtype=float), q=q, qd=None,
         theta_c=np.asarray(angles, dtype=float), maps=_maps(system, cfg), slice_shape=shape,
-        slice_force=np.array(forces), slice_k=samp.k, slice_delta=np.array(deltas),
+        slice_force=f_all[:, :nd], slice_k=samp.k, slice_delta=np.array(deltas)[:, :nd],
         slice_window=samp.window, positions=samp.u, teeth=samp.teeth, slice_z=e.z,
         input_torque=np.full(len(angles), tin), load_torque=np.full(len(angles), ts),
-        backlash=stage_backlash(e.geometry), attrs=_attrs(cfg, name, analysis="quasistatic", status="completed", message=""))
+        backlash=stage_backlash(e.geometry),
+        coast_force=f_all[:, nd:] if f_all.shape[1] > nd else None,
+        attrs=_attrs(cfg, name, analysis="quasistatic", status="completed", message=""))
 
 
 def check_time_step(system: SystemModel, dt: float, limit: float,
@@ -293,26 +308,24 @@ def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None =
 def coast_contact_warning(ds: xr.Dataset) -> str:
     """A one-line warning if the drive flanks separated by more than the backlash (where the
     coast flanks would touch, which the model does not include); empty otherwise."""
-    if "coast_contact" not in ds or not int(ds.coast_contact.sum()):
+    if "coast_contact" not in ds or "coast_mesh_load" in ds or not int(ds.coast_contact.sum()):
         return ""
     n = int(ds.coast_contact.any(("planet", "mesh")).sum())
     jb = [f"{1e6 * v:.2f}".replace("-0.00", "0.00") for v in ds.backlash.values]
     return (f"the drive flanks separated by more than the backlash (sun-planet {jb[0]} um, "
             f"ring-planet {jb[1]} um; set gears.*.tooth_thickness_allowance for the real "
-            f"one) at {n} samples: the coast flanks would touch, which is not modelled")
+            f"one) at {n} samples: the coast flanks would touch, which is not modelled "
+            f"(solver.coast_flanks = true models them)")
 
 
 def dataset_from_integration(system: SystemModel, cfg: Config, res: Any, model: str,
                              scheme: str) -> xr.Dataset:
     """Results Dataset of an integration result (recomputes slice k, u, teeth at samples)."""
-    mesh = system.mesh
-    if not isinstance(mesh, GearMeshModel):
-        raise InputError("--model", model, "time-domain tooth loads need the multi-tooth "
-                         "mesh process (rm or rfcdm)")
-    e = mesh.engagement
-    samp = _resample_mesh(mesh, res.theta_mesh, res.q)
+    drive, nd = _flanks(system.mesh, model, "time-domain tooth loads")
+    e = drive.engagement
+    samp = _resample_mesh(drive, res.theta_mesh, res.q)
     shape = (e.geometry.planets, 2, e.slots, e.slices)
-    delta = np.nan_to_num(res.slice_deflection, nan=0.0)
+    delta = np.nan_to_num(res.slice_deflection[:, :nd], nan=0.0)
     status = "completed" if res.status >= 0 else "failed"
     attrs = _attrs(cfg, model, analysis="dynamics", integrator=scheme, dt=res.dt,
                    output_every=res.output_every, status=status, message=res.message,
@@ -322,7 +335,9 @@ def dataset_from_integration(system: SystemModel, cfg: Config, res: Any, model: 
                    separations=res.counters.separations)
     return build_dataset(
         sample_dim="time", samples=res.t, q=res.q, qd=res.qd, theta_c=res.q[:, system.theta_index],
-        maps=_maps(system, cfg), slice_shape=shape, slice_force=res.slice_force,
+        maps=_maps(system, cfg), slice_shape=shape, slice_force=res.slice_force[:, :nd],
         slice_k=samp.k, slice_delta=delta, slice_window=samp.window, positions=samp.u,
         teeth=samp.teeth, slice_z=e.z, input_torque=res.input_torque,
-        load_torque=res.load_torque, backlash=stage_backlash(e.geometry), attrs=attrs)
+        load_torque=res.load_torque, backlash=stage_backlash(e.geometry),
+        coast_force=res.slice_force[:, nd:] if res.slice_force.shape[1] > nd else None,
+        attrs=attrs)

@@ -92,6 +92,9 @@ def solve_angle(problem: QuasiStaticProblem, theta_c: float, load_torque: float,
     problem.mesh.evaluate(theta_c, q, st)
     window = st.k > 0
     active = window.copy()
+    # coast flanks (slices from mesh.n_drive on) start open: the iteration closes them if
+    # the equilibrium needs them (negative torque), a start with both flanks shut can drop all
+    active[int(getattr(problem.mesh, "n_drive", st.k.size)):] = False
     it = 0
     for outer in range(20 if engagement == "actual" else 1):
         for sweep_no in range(1, max_iterations + 1):

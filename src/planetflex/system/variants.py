@@ -278,10 +278,20 @@ def rm_mesh(cfg: Config, geom: StageGeometry) -> Callable[[DofMap], MeshModel]:
                                     ring_foundation=ring_foundation))
         capacity = geom.planets * eng.slots * slices
         d = cfg.damping
-        return GearMeshModel(eng, dofs, tvms_stiffness(curves, capacity),
-                             damping_ratio=d.mesh_ratio,
-                             damping_frequency=2.0 * math.pi * d.reference_frequency_hz,
-                             errors=tooth_error_tables(cfg, geom))
+        drive = GearMeshModel(eng, dofs, tvms_stiffness(curves, capacity),
+                              damping_ratio=d.mesh_ratio,
+                              damping_frequency=2.0 * math.pi * d.reference_frequency_hz,
+                              errors=tooth_error_tables(cfg, geom))
+        if not cfg.solver.coast_flanks:
+            return drive
+        from planetflex.gearmesh.flanks import TwoFlankMesh
+        from planetflex.gears.backlash import stage_backlash
+
+        coast = GearMeshModel(Engagement.build_coast(geom, slices), dofs,
+                              tvms_stiffness(curves, capacity), damping_ratio=d.mesh_ratio,
+                              damping_frequency=2.0 * math.pi * d.reference_frequency_hz,
+                              flank="coast", gap=stage_backlash(geom))
+        return TwoFlankMesh(drive, coast)
     return factory
 
 
