@@ -210,3 +210,29 @@ def test_coast_flanks_need_contact_loss() -> None:
 
     with pytest.raises(InputError, match="solver.coast_flanks = True: needs contact_loss"):
         load_config(overrides={"solver.coast_flanks": True, "solver.contact_loss": False})
+
+
+def test_reduced_schur_solve_equals_the_full_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The coupling solves on the loaded pairs only when few pairs carry load (coast flanks,
+    separations): the same run with the full system every step agrees to round-off."""
+    from planetflex.solve.coupling import EngagedCoupling
+    from planetflex.solve.driver import run_dynamics
+
+    cfg = load_config(overrides={
+        "solver.start": "quasistatic", "solver.output_every": 4, "gears.stiffness.slices": 6,
+        "solver.coast_flanks": True, "loads.profile": "custom",
+        "loads.profile_time": [0.0, 0.01, 0.012], "loads.profile_torque": [1.0, 1.0, 0.01],
+        **{f"gears.{g}.tooth_thickness_allowance": 5e-5 for g in ("sun", "planet", "ring")}})
+    runs = []
+    for share in (0.0, 1.0):            # never / whenever no slice is held
+        monkeypatch.setattr(EngagedCoupling, "REDUCE_BELOW", share)
+        runs.append(run_dynamics(cfg, "rm", duration=0.03))
+    full, red = runs
+    assert float(red.coast_mesh_load.max()) > 0.0
+    scale = float(np.abs(full.slice_force).max())
+    np.testing.assert_allclose(red.slice_force.values, full.slice_force.values, rtol=0,
+                               atol=1e-9 * scale)
+    np.testing.assert_allclose(red.coast_slice_force.values, full.coast_slice_force.values,
+                               rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(red.sun_displacement.values, full.sun_displacement.values,
+                               rtol=0, atol=1e-9 * float(np.abs(full.sun_displacement).max()))

@@ -64,6 +64,9 @@ class EngagedCoupling(EngagedSet):
     """
 
     MONOTONE_AFTER = 8      # active-set iterations before the anti-cycling safeguard
+    #: solve on the loaded pairs only when at most this share of the pairs carries load
+    #: (the gathers cost about as much as a full solve saves above it)
+    REDUCE_BELOW = 0.7
 
     def __init__(self, problem: DynamicProblem, basis: ModalBasis, prop: LinearPropagator, *,
                  dt: float, contact_loss: bool, load_tol: float, max_load_iterations: int,
@@ -146,6 +149,9 @@ class EngagedCoupling(EngagedSet):
         self.x = np.zeros((L, 2), order="F")
         self.lu = np.zeros((L, L), order="F")
         self.piv = np.zeros(L, dtype=np.int32)
+        self.x_full = np.zeros((L, 2), order="F")     # forces of the reduced solve
+        self.pair_on = np.zeros(P, dtype=bool)
+        self.ab_idx = np.arange(2)[None, :]
         self.Mbp, self.hp = self.Mb[:P], self.h[:P]
         self.omega_prev = 0.0                         # converged load speed, its slope
         self.c_prev = 0.0
@@ -300,7 +306,17 @@ class EngagedCoupling(EngagedSet):
         along the previous slope (quadratic convergence; no refactorization).
         """
         mm = _matmul
-        WT, ab, L = self.WT, self.ab, self.L
+        ab, L = self.ab, self.L
+        if L and not self.c_idx.size:
+            # pairs without an active slice have M_p = 0: identity rows, zero forces; with
+            # many of them (coast flanks, separations) solve on the loaded pairs only
+            np.logical_or.reduce(self.act, axis=1, out=self.pair_on)
+            n_on = int(np.count_nonzero(self.pair_on))
+            if n_on <= self.REDUCE_BELOW * self.P:
+                x = self._solve_reduced(n_on)
+                mm(self.zv, x, out=ab)
+                self._finish(x, 0, Xh, Xout)
+                return
         if L:
             mm(self.Mbp, self.SR4p, out=self.XKp)
             mm(self.WTp, self.XKpT, out=self.ATx)
@@ -322,6 +338,36 @@ class EngagedCoupling(EngagedSet):
             held = 0
             x = self.x
             ab.fill(0.0)
+        self._finish(x, held, Xh, Xout)
+
+    def _solve_reduced(self, n_on: int) -> FloatArray:
+        """The Schur system on the ``n_on`` pairs with an active slice (no held slices):
+        ``A_aa x_a = rhs_a``, ``x = 0`` on the other pairs' columns (exact: their rows of A
+        are the identity and their right-hand sides zero)."""
+        x = self.x_full
+        x.fill(0.0)
+        if not n_on:
+            return x
+        on = np.flatnonzero(self.pair_on)
+        cols = (2 * on[:, None] + self.ab_idx).reshape(-1)
+        Mb = self.Mbp[on]
+        XK = _matmul(Mb, self.SR4p[on]).reshape(2 * n_on, -1)
+        AT = _matmul(self.WTp[cols], XK.T)
+        AT.reshape(-1)[::2 * n_on + 1] += 1.0
+        rhs = _matmul(Mb, self.YzP[on]).reshape(2 * n_on, 2)
+        if self.has_e:
+            rhs[:, 0] -= self.hp[on].reshape(-1)
+        _lu, _piv, xa, info = _dgesv(AT.T, rhs, overwrite_a=1, overwrite_b=1)
+        self.factorizations += 1
+        if info != 0:
+            raise SimulationError(f"the implicit mesh system is singular (LAPACK info {info})")
+        x[cols] = xa
+        return x
+
+    def _finish(self, x: FloatArray, held: int, Xh: FloatArray, Xout: FloatArray) -> None:
+        """Load torque (Newton on the load law), end forces, modal force, end state."""
+        mm = _matmul
+        WT, ab, L = self.WT, self.ab, self.L
         omega_a = float(self.Yz[L, 2]) + float(ab[0])
         sens = self.rowLL - float(ab[1])
         T, c = self.T_used, self.c_prev
