@@ -60,3 +60,35 @@ def test_rfcdm_free_rotation() -> None:
     K = system.K
     assert np.max(np.abs(K[:, system.theta_index])) <= 1e-12 * np.max(np.abs(K))
     assert system.n > 500
+
+
+def _coast_start(dt: float, mesh: dict[str, object]) -> xr.Dataset:
+    from planetflex.solve.driver import run_dynamics
+
+    cfg = load_config(overrides={
+        **mesh, "solver.coast_flanks": True, "solver.dt": dt,
+        "solver.output_every": int(round(3e-5 / dt)),
+        **{f"gears.{g}.tooth_thickness_allowance": 5e-6 for g in ("sun", "planet", "ring")}})
+    return run_dynamics(cfg, "rfcdm", duration=0.006)
+
+
+def test_coast_flank_rattle_runs() -> None:
+    """Both flanks, 5 um allowances (9.4 um backlash), from rest: the start-up rattles the
+    planets between drive and coast flanks; the active-set iteration settles every step (it
+    cycled at a slice whose pinning force had been promoted, before the once-per-step rule)
+    and the coast flanks carry load, never tension."""
+    ds = _coast_start(3e-5, COARSE)
+    assert ds.attrs["status"] == "completed" and ds.attrs["max_residual"] <= 1e-8
+    assert float(ds.coast_slice_force.max()) > 0.0
+    assert float(ds.coast_slice_force.min()) >= 0.0 and float(ds.slice_force.min()) >= 0.0
+
+
+@pytest.mark.slow
+def test_coast_flank_impacts_converge_with_dt() -> None:
+    """The same on the default FE mesh: the peak coast slice force is the same at
+    dt = 3e-5 s and 1e-5 s (measured 54.0 / 54.0 kN). Held slices whose pinning force far
+    exceeded c d' (the top of the contact law's completion at the jump) once took MN-size
+    forces for a step here (3.2 MN at 3e-5 s)."""
+    peaks = [float(_coast_start(dt, {"gears.stiffness.slices": 20}).coast_slice_force.max())
+             for dt in (3e-5, 1e-5)]
+    assert peaks[0] > 0.0 and peaks[0] == pytest.approx(peaks[1], rel=0.1)

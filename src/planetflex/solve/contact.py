@@ -81,15 +81,33 @@ def hold(cp: EngagedCoupling, which: NDArray[np.bool_]) -> None:
     cp.c_idx = np.flatnonzero(cp.bnd)
 
 
+#: a held slice whose force exceeds this multiple of c d' carries by the law instead
+PROMOTE_ABOVE = 2.0
+
+
 def release(cp: EngagedCoupling) -> bool:
-    """Release held slices whose force turned negative (inactive for the rest of the step);
-    True if any was released."""
-    rel = cp.Fc < 0.0
-    if not rel.any():
+    """Release held slices whose force left the completion's range ``0 <= F <= c d'`` (at
+    the end state of the last solve): below it they open (inactive for the rest of the
+    step); well above it (:data:`PROMOTE_ABOVE`) the flank is pressed harder than its
+    damping alone can hold at d = 0, so it carries by the law (active; once per step: if it
+    cycles back into the hold it stays held). Without the upper limit a pinned slice could take any force: on two-flank
+    contacts with a few um of backlash it took MN-size forces for one step. True if any was
+    released."""
+    idx = cp.c_idx
+    low = cp.Fc < 0.0
+    cap = cp.KC[1].reshape(-1)[idx] * cp.DD[1].reshape(-1)[idx]
+    # well above the range only (twice its top): at the corner F = c d' (d = 0+) the
+    # held and the carrying state meet, and promoting there would only flip it back
+    high = cp.Fc > PROMOTE_ABOVE * np.maximum(cap, 0.0) + 1e-9 * np.abs(cp.Fc).max()
+    high &= ~cp.promoted.reshape(-1)[idx]          # once per step: a slice that comes back
+    #                                                to the hold keeps it (no endless cycle)
+    if not (low.any() or high.any()):
         return False
-    out = cp.c_idx[rel]
-    cp.bnd.reshape(-1)[out] = False
-    cp.released.reshape(-1)[out] = True
+    cp.bnd.reshape(-1)[idx[low | high]] = False
+    cp.released.reshape(-1)[idx[low]] = True
+    cp.act.reshape(-1)[idx[high]] = True
+    cp.new.reshape(-1)[idx[high]] = True          # carrying in the next solve
+    cp.promoted.reshape(-1)[idx[high]] = True
     cp.dirty = True
     cp.c_idx = np.flatnonzero(cp.bnd)
     return True

@@ -124,6 +124,7 @@ class EngagedCoupling(EngagedSet):
         self.carry = self.carry_buf                   # carrying force: act, or act + held
         self.sep_prev = flags()                       # separated (in window, no force)
         self.bnd, self.changed, self.released = flags(), flags(), flags()   # bnd: held
+        self.promoted = flags()                       # held, then over c d' (once a step)
         self.flips = np.zeros((P, S), dtype=np.int8)
         self.dirty = False                            # flips / released touched this step
         self.c_idx = np.zeros(0, dtype=np.intp)       # slices held at delta = 0
@@ -434,6 +435,7 @@ class EngagedCoupling(EngagedSet):
             if self.dirty:
                 self.flips.fill(0)
                 self.released.fill(False)
+                self.promoted.fill(False)
                 self.dirty = False
             self.coefficients(st)
             self.assemble()
