@@ -236,3 +236,13 @@ def test_reduced_schur_solve_equals_the_full_one(monkeypatch: pytest.MonkeyPatch
                                rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(red.sun_displacement.values, full.sun_displacement.values,
                                rtol=0, atol=1e-9 * float(np.abs(full.sun_displacement).max()))
+
+
+def test_tight_backlash_with_coast_flanks_warns() -> None:
+    from planetflex.solve.driver import run_dynamics
+
+    ds = run_dynamics(load_config(overrides={"solver.coast_flanks": True,
+                                             "gears.stiffness.slices": 6}), "rm",
+                      duration=0.003)
+    assert "coast flanks with 0.00 um of backlash" in ds.attrs["warnings"]
+    assert "would touch" not in ds.attrs["warnings"]

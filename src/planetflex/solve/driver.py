@@ -305,10 +305,23 @@ def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None =
     return ds
 
 
+#: coast flanks with less backlash than this [m] get a warning (docs/model.md)
+TIGHT_BACKLASH = 5e-6
+
+
 def coast_contact_warning(ds: xr.Dataset) -> str:
     """A one-line warning if the drive flanks separated by more than the backlash (where the
-    coast flanks would touch, which the model does not include); empty otherwise."""
-    if "coast_contact" not in ds or "coast_mesh_load" in ds or not int(ds.coast_contact.sum()):
+    coast flanks would touch, which the model does not include), or if coast flanks run with
+    almost no backlash; empty otherwise."""
+    if "coast_mesh_load" in ds and "backlash" in ds:
+        jb = ds.backlash.values
+        if float(np.min(jb)) < TIGHT_BACKLASH:
+            return (f"coast flanks with {1e6 * float(np.min(jb)):.2f} um of backlash: both flanks "
+                    f"of a tooth can sit at contact together, and the contact iteration then "
+                    f"gives single-step force spikes; set gears.*.tooth_thickness_allowance to "
+                    f"the real allowances (>= {1e6 * TIGHT_BACKLASH:g} um of backlash)")
+        return ""
+    if "coast_contact" not in ds or not int(ds.coast_contact.sum()):
         return ""
     n = int(ds.coast_contact.any(("planet", "mesh")).sum())
     jb = [f"{1e6 * v:.2f}".replace("-0.00", "0.00") for v in ds.backlash.values]
