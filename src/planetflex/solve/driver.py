@@ -316,7 +316,8 @@ def coast_contact_warning(ds: xr.Dataset) -> str:
     if "coast_mesh_load" in ds and "backlash" in ds:
         jb = ds.backlash.values
         if float(np.min(jb)) < TIGHT_BACKLASH:
-            return (f"coast flanks with {1e6 * float(np.min(jb)):.2f} um of backlash: both flanks "
+            tight = f"{1e6 * float(np.min(jb)):.2f}".replace("-0.00", "0.00")
+            return (f"coast flanks with {tight} um of backlash: both flanks "
                     f"of a tooth can sit at contact together, and the contact iteration then "
                     f"gives single-step force spikes; set gears.*.tooth_thickness_allowance to "
                     f"the real allowances (>= {1e6 * TIGHT_BACKLASH:g} um of backlash)")
