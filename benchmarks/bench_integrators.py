@@ -12,7 +12,8 @@ Problems:
     (102 DOFs, 5 planets x 2 meshes x 4 slots = 40 rank-2 tooth pairs of 20 slices);
 (b) the flexible model (RFCDM) -- the real one when assembled, else a synthetic problem of
     its size (136 nodes x 6 + 120 modal coordinates + theta_c = 937 DOFs) whose ring-tooth
-    nodes engage and disengage as the carrier turns.
+    nodes engage and disengage as the carrier turns;
+(c) the RM with both flanks of every tooth (``solver.coast_flanks``; PIM only).
 The headline figures time the loop with the mesh evaluation included; the mesh evaluation is
 timed inside the loop and the integrator's own cost is the difference. Timings are wall clock,
 the best of three runs (the machine is shared; the process CPU time per revolution is
@@ -179,15 +180,16 @@ def synthetic_problem(flexible: bool) -> DynamicProblem:
                           load_torque_slope=lambda w: 2 * Ts * abs(w) / rated ** 2, mesh=mesh)
 
 
-def real_problem(flexible: bool) -> tuple[DynamicProblem | None, str]:
-    """The real RM / RFCDM if the system package provides it."""
+def real_problem(flexible: bool, coast: bool = False) -> tuple[DynamicProblem | None, str]:
+    """The real RM / RFCDM (``coast``: with both flanks, solver.coast_flanks) if the system
+    package provides it."""
     try:
         from planetflex.config import load_config
         from planetflex.solve.driver import build_model
         from planetflex.system.loads import load_law, torque_profile
     except ImportError as exc:                       # pragma: no cover
         return None, f"not available ({exc})"
-    cfg = load_config()
+    cfg = load_config(overrides={"solver.coast_flanks": True} if coast else None)
     try:
         system = build_model(cfg, "rfcdm" if flexible else "rm")
     except Exception as exc:  # noqa: BLE001 - report why the real model did not run
@@ -333,8 +335,12 @@ def main() -> None:
     args = ap.parse_args()
     steps = 600 if args.quick else args.steps
     with threadpool_limits(limits=1, user_api="blas"):
-        for flexible, label in ((False, "(a) rigid model (RM)"), (True, "(b) flexible (RFCDM)")):
-            pb, how = real_problem(flexible)
+        for flexible, coast, label in ((False, False, "(a) rigid model (RM)"),
+                                       (True, False, "(b) flexible (RFCDM)"),
+                                       (False, True, "(c) RM, both flanks (coast_flanks)")):
+            pb, how = real_problem(flexible, coast)
+            if pb is None and coast:
+                continue
             if pb is None:
                 print(f"{label}: real model {how}; using the synthetic problem")
                 pb = synthetic_problem(flexible)
@@ -356,8 +362,9 @@ def main() -> None:
             law = {"contact_loss": kind == "real" or not flexible}
             if not law["contact_loss"]:
                 print("  (linear contact law: contact_loss = false)")
-            for name, cls, extra in (("PIM", PIM, {}), ("Newmark", Newmark, {}),
-                                     ("HHT-0.1", Newmark, {"hht_alpha": -0.1})):
+            schemes = (("PIM", PIM, {}), ("Newmark", Newmark, {}),
+                       ("HHT-0.1", Newmark, {"hht_alpha": -0.1}))
+            for name, cls, extra in schemes[:1] if coast else schemes:
                 load0 = os.getloadavg()[0]
                 r = bench_scheme(name, cls, pb, steps, **extra, **law)
                 own = r["per_step_us"] - r["mesh_us"]
@@ -374,7 +381,7 @@ def main() -> None:
                       f"{r['quiet_us'] * 1e-6 * STEPS_PER_REV:5.1f} s/rev (mesh "
                       f"{r['quiet_mesh_us']:5.1f} us, integrator {q_own:5.1f} us); load "
                       f"average {load0:.2f} -> {os.getloadavg()[0]:.2f}")
-            if not (args.quick or args.no_ivp):
+            if not (args.quick or args.no_ivp or coast):
                 print("  solve_ivp:", ivp_ratio(pb, 200 if flexible else 400))
 
 
