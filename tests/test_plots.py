@@ -87,3 +87,10 @@ def test_study_figures(tmp_path):
     assert {p.name for p in paths} == {"study_rms.png", "study_load_sharing.png"}
     for p in paths:
         _ok(p)
+
+
+def test_tooth_loads_with_coast_flanks(tmp_path, dyn):
+    """Coast-flank mesh loads (solver.coast_flanks) are drawn below zero."""
+    coast = dyn.assign(coast_mesh_load=0.1 * dyn.mesh_load)
+    _ok(R.plot_tooth_loads({"both flanks": coast, "drive only": dyn}, tmp_path / "c.png",
+                           dpi=60))

@@ -232,7 +232,9 @@ def plot_mesh_parameters(ds: Runs, path: str | Path, planet: int = 1, dpi: int =
 
 def plot_tooth_loads(ds: Runs, path: str | Path, planet: int = 1, dpi: int = 150) -> Path:
     """Tooth-pair loads of planet ``planet``'s meshes per slot, with the stiffness-
-    decomposition loads of Eq. 35 (SD, dashed grey) of the first run (Figs. 27, 34)."""
+    decomposition loads of Eq. 35 (SD, dashed grey) of the first run (Figs. 27, 34); with
+    coast flanks (``solver.coast_flanks``) their mesh load drawn below zero (dotted), where
+    the paper's linear law shows tension."""
     runs = _runs(ds)
     _need(runs[0][1], "tooth_load")
     fig = Figure(figsize=(9.0, 7.0), layout="constrained")
@@ -245,6 +247,10 @@ def plot_tooth_loads(ds: Runs, path: str | Path, planet: int = 1, dpi: int = 150
                 axs[r].plot(x, tl.sel(mesh=mesh, slot=slot).values * KN, lw=0.9,
                             color=f"C{(i * tl.sizes['slot'] + s) % 10}",
                             label=f"{label} slot {int(slot)}")
+            if "coast_mesh_load" in d:    # coast flanks push the other way: drawn negative
+                axs[r].plot(x, -d["coast_mesh_load"].sel(planet=planet, mesh=mesh).values * KN,
+                            lw=0.9, ls=":", color=f"C{(i + 7) % 10}",
+                            label=f"{label} coast flanks (negative)")
     label0, d0 = runs[0]
     sd = d0["sd_tooth_load"] if "sd_tooth_load" in d0 else (
         metrics.sd_tooth_loads(d0) if "slice_stiffness" in d0 else None)
