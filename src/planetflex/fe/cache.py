@@ -14,12 +14,13 @@ import functools
 import hashlib
 import json
 import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from planetflex.atomic import write_atomic, write_bytes_atomic
 
 FORMAT = 2  # bump when the condensation method changes (invalidates old entries)
 
@@ -84,20 +85,6 @@ def _jsonable(x: Any) -> Any:
     raise TypeError(f"not JSON-serializable: {type(x).__name__}")
 
 
-def _atomic(path: Path, write: Any) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def store(directory: Path, key: str, arrays: Mapping[str, np.ndarray],
           meta: Mapping[str, Any]) -> Path:
     """Write one entry atomically; return the .npz path."""
@@ -105,9 +92,9 @@ def store(directory: Path, key: str, arrays: Mapping[str, np.ndarray],
     npz = directory / f"{key}.npz"
     js = directory / f"{key}.json"
     data = {k: np.asarray(v) for k, v in arrays.items()}
-    _atomic(npz, lambda f: np.savez(f, **data))  # type: ignore[arg-type]
+    write_atomic(npz, lambda f: np.savez(f, **data))  # type: ignore[arg-type]
     text = json.dumps(dict(meta), sort_keys=True, indent=1, default=_jsonable).encode()
-    _atomic(js, lambda f: f.write(text))
+    write_bytes_atomic(js, text)
     return npz
 
 

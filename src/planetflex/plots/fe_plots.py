@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from planetflex.plots.save import save_figure
+
 FloatArray = NDArray[np.float64]
 
 
@@ -80,7 +82,7 @@ def write_mode_shapes(report: Mapping[str, Any], out_dir: str | Path, count: int
               f"{name} mode {k + 1}: CMS {report['cms_hz'][k]:.2f} Hz, "
               f"FE {report['fe_hz'][k]:.2f} Hz")
         path = out / f"{name}_mode_{k + 1:02d}.png"
-        fig.savefig(path)
+        save_figure(fig, path)
         plt.close(fig)
         files.append(path)
     return files
@@ -111,8 +113,6 @@ def write_pin_deflection(result: Mapping[str, Any], path: str | Path,
         ax.annotate(f"pin.{k + 1}", (x, y), fontsize=8, color="white", ha="center", va="center")
     ax.annotate("carrier turns counter-clockwise; pins deflect clockwise (red, exaggerated)",
                 (0.5, 0.01), xycoords="axes fraction", ha="center", fontsize=7)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    out = save_figure(fig, path)
     plt.close(fig)
-    return path
+    return out

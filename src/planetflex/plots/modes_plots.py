@@ -19,6 +19,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from planetflex.plots.save import save_figure
+
 if TYPE_CHECKING:
     from planetflex.solve.classify import ModeClass
     from planetflex.solve.modal import Modes
@@ -125,6 +127,6 @@ def write_mode_pictures(system: SystemModel, modes: Modes, directory: Path, coun
     for k in range(min(count, modes.count)):
         fig = mode_figure(system, modes, k, classes)
         path = directory / f"mode_{k + 1:03d}.png"
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, 110)
         out.append(path)
     return out

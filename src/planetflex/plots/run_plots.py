@@ -31,6 +31,7 @@ import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from planetflex.plots.save import save_figure
 from planetflex.results import metrics
 
 Runs = xr.Dataset | Mapping[str, xr.Dataset]
@@ -63,10 +64,7 @@ def _title(runs: list[tuple[str, xr.Dataset]]) -> str:
 
 
 def _save(fig: Figure, path: str | Path, dpi: int) -> Path:
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, dpi=dpi)
-    return p
+    return save_figure(fig, path, dpi)
 
 
 def _legend(ax: Axes, **kw: Any) -> None:

@@ -17,6 +17,8 @@ import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from planetflex.plots.save import save_figure
+
 _RMS = (("rms_ueq_sun", "sun"), ("rms_ueq_planet1", "planet 1"),
         ("rms_ueq_ring_tooth1", "ring tooth 1"), ("rms_ueq_ring_hole1", "ring hole 1"))
 _GROUP_TITLE = {"A": "A: decreasing ring-hole stiffness", "B": "B: ring-hole loosening",
@@ -58,9 +60,7 @@ def _panels(n: int, width_per_case: float, height: float) -> tuple[Figure, list[
 
 
 def _save(fig: Figure, path: Path, dpi: int) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    return path
+    return save_figure(fig, path, dpi)
 
 
 def plot_study_rms(summary: xr.Dataset, path: str | Path, dpi: int = 150) -> Path:

@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from planetflex.plots.save import save_figure
+
 if TYPE_CHECKING:
     from planetflex.gears.tvms import MeshStiffnessReport
 
@@ -77,10 +79,7 @@ def mesh_stiffness_figure(rep: MeshStiffnessReport) -> Figure:
 
 def plot_mesh_stiffness(rep: MeshStiffnessReport, path: str | Path) -> Path:
     """Write :func:`mesh_stiffness_figure` to ``path`` (PNG, PDF or SVG)."""
-    p = Path(path)
-    fig = mesh_stiffness_figure(rep)
-    fig.savefig(p, dpi=120)
-    return p
+    return save_figure(mesh_stiffness_figure(rep), path, 120)
 
 
 def stage_tvms_figure(reports: list[MeshStiffnessReport]) -> Figure:
@@ -103,6 +102,4 @@ def stage_tvms_figure(reports: list[MeshStiffnessReport]) -> Figure:
 
 def plot_stage_tvms(reports: list[MeshStiffnessReport], path: str | Path) -> Path:
     """Write :func:`stage_tvms_figure` to ``path``."""
-    p = Path(path)
-    stage_tvms_figure(reports).savefig(p, dpi=120)
-    return p
+    return save_figure(stage_tvms_figure(reports), path, 120)

@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import tempfile
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -23,6 +22,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from planetflex.atomic import atomic_target
 from planetflex.errors import InputError
 
 ENGINE = "h5netcdf"
@@ -68,19 +68,9 @@ def _encoding(ds: xr.Dataset, compress: bool) -> dict[str, dict[str, Any]]:
 def write_dataset(ds: xr.Dataset, path: str | os.PathLike[str], compress: bool = True) -> Path:
     """Write ``ds`` to ``path`` atomically (h5netcdf; gzip level 1 on arrays of rank >= 2)."""
     p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        ready = _prepared(ds)
+    ready = _prepared(ds)
+    with atomic_target(p) as tmp:
         ready.to_netcdf(tmp, engine="h5netcdf", encoding=_encoding(ready, compress))
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, p)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return p
 
 

@@ -37,7 +37,8 @@ from typing import Any, Literal
 import numpy as np
 import xarray as xr
 
-from planetflex.config.io import config_to_toml, write_text_atomic
+from planetflex.atomic import write_text_atomic
+from planetflex.config.io import config_to_toml
 from planetflex.config.model import Config
 from planetflex.errors import InputError, PlanetflexError
 from planetflex.results import io, metrics
