@@ -72,3 +72,33 @@ def test_bad_options() -> None:
     assert res.returncode == 2 and "--duration = -1.0: must be > 0" in res.stderr
     res = _cli("run", "--model", "xyz", "--duration", "0.01", "--json")
     assert res.returncode == 2 and "--model = xyz" in res.stderr
+
+
+def test_summary_skips_the_start_up() -> None:
+    """K_gamma in the run summary: after solver.settle_time only (Np max F / sum F of the
+    settled loads, Eq. 36, computed here from the mesh loads); the start-up maximum apart."""
+    import numpy as np
+
+    from planetflex.cli.run_cmd import summary
+    from synthetic_results import make_dataset
+
+    ds = make_dataset(n=400, dt=1e-3)                     # 0.4 s, five planets
+    load = ds.mesh_load.values.copy()
+    t = ds.time.values
+    load[t < 0.1, 0, :] *= 1.5                            # a start-up wave on planet 1
+    ds["mesh_load"] = (ds.mesh_load.dims, load, ds.mesh_load.attrs)
+    kg = 5 * load.max(axis=1) / load.sum(axis=1)          # (time, mesh)
+    ds["load_sharing"] = (ds.load_sharing.dims, kg, ds.load_sharing.attrs)
+    ds.attrs["settle_time"] = 0.1
+    s = summary(ds)
+    late = t >= 0.1
+    assert abs(s["load_sharing_max_ring_planet"] - kg[late, 1].max()) < 1e-12
+    assert abs(s["load_sharing_max"] - kg[late].max()) < 1e-12
+    assert abs(s["load_sharing_max_startup"] - kg[~late].max()) < 1e-12
+    assert s["load_sharing_max_startup"] > 1.3 > s["load_sharing_max"]
+    assert abs(s["mesh_load_mean_sun_planet"] - load[late, :, 0].mean()) < 1e-6
+    assert "settle_time" in s["load_sharing_basis"]
+    ds.attrs["settle_time"] = 1.0                         # longer than the run: all samples
+    s = summary(ds)
+    assert abs(s["load_sharing_max"] - np.nanmax(kg)) < 1e-12
+    assert "shorter" in s["load_sharing_basis"]

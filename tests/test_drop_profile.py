@@ -72,6 +72,10 @@ def test_coast_contact_flagged_beyond_the_backlash(with_loss: xr.Dataset) -> Non
     flagged = with_loss.coast_contact.any(("time", "planet")).values > 0
     assert np.all(flagged)
     assert np.all(_max_gap(with_loss) > jb)
+    # the warning names the largest gap of each mesh (what backlash the run would need)
+    g = _max_gap(with_loss)
+    assert f"sun-planet {1e6 * g[0]:.2f} um" in with_loss.attrs["warnings"]
+    assert f"ring-planet {1e6 * g[1]:.2f} um" in with_loss.attrs["warnings"]
     wide = _run(True, allowance=2e-4)
     jw = wide.backlash.values
     np.testing.assert_allclose(jw - jb, 2 * 2e-4 * np.cos(np.radians(20.0)), rtol=1e-9)

@@ -269,3 +269,20 @@ def test_cli_study_json_and_plots(monkeypatch, capsys, tmp_path):
                  "--no-plots"])
     out = capsys.readouterr().out
     assert code == 0 and "A1" in out and " ok " in out and "1.0000" in out
+
+
+def test_settled_window_follows_the_run_settle_time() -> None:
+    """`--window settled` (the default): after the run's settle_time, all for quasi-static."""
+    from planetflex.cli.study_cmd import parse_window
+    from planetflex.studies.runner import _window
+    from synthetic_results import make_dataset
+
+    spec = parse_window("settled")
+    ds = make_dataset(n=400, dt=1e-3)
+    ds.attrs["settle_time"] = 0.1
+    assert _window(ds, spec) == (0.1, float(ds.time[-1]))
+    ds.attrs["settle_time"] = 0.0
+    assert _window(ds, spec) is None
+    qs = make_dataset(n=40, sample_dim="angle")
+    qs.attrs["settle_time"] = 0.1
+    assert _window(qs, spec) is None

@@ -26,22 +26,46 @@ def summary(ds: Any) -> dict[str, Any]:
         out["final_sun_speed"] = float(ds.sun_speed[-1])
         out["simulated_time"] = float(ds[dim][-1])
     out["final_theta_c"] = float(ds.theta_c[-1])
+    coord = np.asarray(ds[dim].values, dtype=float)
+    settle = float(ds.attrs.get("settle_time", 0.0)) if dim == "time" else 0.0
+    settled = coord >= settle
+    if settle > 0 and settled.any():
+        basis = (f"t >= {settle:g} s (the start-up is excluded: solver.settle_time) and mean "
+                 f"mesh load at least {LOADED:.0%} of its peak")
+    else:
+        if settle > 0:
+            basis = f"all samples (the run is shorter than solver.settle_time = {settle:g} s)"
+        else:
+            basis = f"samples whose mean mesh load is at least {LOADED:.0%} of its peak"
+        settled = np.ones_like(coord, dtype=bool)
+    startup_max = float("nan")
     for m in ("sun_planet", "ring_planet"):
         out[f"peak_tooth_load_{m}"] = float(ds.tooth_load.sel(mesh=m).max())
-        out[f"mesh_load_mean_{m}"] = float(ds.mesh_load.sel(mesh=m).mean())
+        load = ds.mesh_load.sel(mesh=m).values
+        out[f"mesh_load_mean_{m}"] = float(load[settled].mean()) if load.size else float("nan")
         # K_gamma over the loaded samples only: from rest the first milliseconds carry a few
-        # per cent of the load, where Np max F / sum F says nothing about sharing
+        # per cent of the load, where Np max F / sum F says nothing about sharing; and after
+        # the start-up transient, whose planet-to-planet waves are not load sharing
         kg = ds.load_sharing.sel(mesh=m).values
-        mean = ds.mesh_load.sel(mesh=m).mean("planet").values
-        loaded = mean >= LOADED * np.nanmax(mean) if mean.size else mean
-        sel = kg[loaded] if np.any(loaded) else kg
+        mean = load.mean(axis=1) if load.size else load
+        loaded = mean >= LOADED * np.nanmax(mean) if mean.size else mean.astype(bool)
+        sel = kg[loaded & settled] if np.any(loaded & settled) else kg[settled]
         out[f"load_sharing_max_{m}"] = float(np.nanmax(sel)) if sel.size else float("nan")
-    out["load_sharing_max"] = out["load_sharing_max_ring_planet"]
-    out["load_sharing_basis"] = (f"samples whose mean mesh load is at least "
-                                 f"{LOADED:.0%} of its peak")
-    out["separation_samples"] = int(ds.separated.sum())
+        out[f"load_sharing_mean_{m}"] = float(np.nanmean(sel)) if sel.size else float("nan")
+        early = kg[loaded & ~settled]
+        if early.size:
+            startup_max = float(np.nanmax([startup_max, np.nanmax(early)]))
+    out["load_sharing_max"] = float(np.nanmax([out["load_sharing_max_sun_planet"],
+                                               out["load_sharing_max_ring_planet"]]))
+    out["load_sharing_basis"] = basis
+    if not math.isnan(startup_max):
+        out["load_sharing_max_startup"] = startup_max
+    # samples where some planet's mesh had a separated slice (of the samples in the run)
+    flags = [d for d in ("planet", "mesh") if d in ds.separated.dims]
+    out["separation_samples"] = int(ds.separated.any(flags).sum())
+    out["samples"] = int(ds.sizes[dim])
     if "coast_contact" in ds:
-        out["coast_contact_samples"] = int(ds.coast_contact.sum())
+        out["coast_contact_samples"] = int(ds.coast_contact.any(flags).sum())
     for key in ("steps", "steps_per_second", "wall_time", "max_residual", "spectral_radius",
                 "omega_dt_max"):
         if key in ds.attrs:

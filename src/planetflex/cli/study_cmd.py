@@ -44,16 +44,18 @@ def analysis_function(name: str) -> Any:
 
 
 def parse_window(text: str) -> WindowSpec:
-    """``all`` -> None, ``steady``, or ``START:END`` (s, or rad for quasi-static)."""
+    """``all`` -> None, ``settled``, ``steady``, or ``START:END`` (s, or rad for
+    quasi-static)."""
     t = text.strip().lower()
     if t == "all":
         return None
-    if t == "steady":
-        return "steady"
+    if t in ("steady", "settled"):
+        return t  # type: ignore[return-value]
     try:
         a, b = (float(x) for x in t.split(":"))
     except ValueError:
-        raise InputError("--window", text, "must be all, steady or START:END") from None
+        raise InputError("--window", text,
+                         "must be all, settled, steady or START:END") from None
     if not (math.isfinite(a) and math.isfinite(b) and b > a):
         raise InputError("--window", text, "START:END needs finite START < END")
     return a, b
@@ -79,8 +81,9 @@ def register(app: typer.Typer) -> None:
             "'local' for a Dask LocalCluster of --workers processes on 127.0.0.1, or the "
             "address of a running Dask scheduler (tcp://host:8786)")),
         out: Path = typer.Option(Path("results/study"), "--out", help="output folder"),
-        window: str = typer.Option("all", "--window", help=(
-            "samples the metrics use: all | steady | START:END")),
+        window: str = typer.Option("settled", "--window", help=(
+            "samples the metrics use: settled (after solver.settle_time; all for "
+            "quasi-static) | all | steady | START:END")),
         no_plots: bool = typer.Option(False, "--no-plots", help="skip the study figures"),
         as_json: bool = typer.Option(False, "--json", help="one JSON object on stdout"),
     ) -> None:

@@ -213,6 +213,19 @@ def quasistatic_start(system: SystemModel, cfg: Config) -> tuple[np.ndarray, np.
     return st.q, qd
 
 
+#: start-up from rest excluded from the run summary unless solver.settle_time says otherwise [s]
+SETTLE_FROM_REST = 0.1
+
+
+def settle_time(cfg: Config) -> float:
+    """The start-up the run summary skips: ``solver.settle_time``, else 0.1 s from rest (the
+    reference stage's start-up waves have died out by then: K_gamma 1.008 over 0.05-0.1 s,
+    1.007 after) and 0 from the quasi-static start."""
+    if cfg.solver.settle_time is not None:
+        return float(cfg.solver.settle_time)
+    return SETTLE_FROM_REST if cfg.solver.start == "rest" else 0.0
+
+
 def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None = None,
                  duration: float | None = None, revolutions: float | None = None,
                  integrator: str | None = None, out_dir: Path | None = None,
@@ -290,6 +303,7 @@ def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None =
             raise
     ds = dataset_from_integration(system, cfg, res, name, scheme)
     ds.attrs["omega_dt_max"] = omega_dt
+    ds.attrs["settle_time"] = settle_time(cfg)
     coast = coast_contact_warning(ds)
     ds.attrs["warnings"] = "\n".join(w for w in (warn, coast) if w)   # one per line
     if writer is not None:
@@ -326,9 +340,34 @@ def coast_contact_warning(ds: xr.Dataset) -> str:
         return ""
     n = int(ds.coast_contact.any(("planet", "mesh")).sum())
     jb = [f"{1e6 * v:.2f}".replace("-0.00", "0.00") for v in ds.backlash.values]
+    where = ""
+    if "slice_deflection" in ds and "slice_stiffness" in ds:
+        # the largest drive-flank gap of an in-window slice, and the slices that open
+        d = np.where(ds.slice_stiffness.values > 0, ds.slice_deflection.values, 0.0)
+        late = None
+        if "time" in ds.dims and float(ds.attrs.get("settle_time", 0.0)) > 0:
+            late = ds.time.values >= float(ds.attrs["settle_time"])
+        gaps = []
+        for m, name in enumerate(("sun-planet", "ring-planet")):
+            dm = d[:, :, m]
+            gap = float(max(0.0, -dm.min())) if dm.size else 0.0
+            if gap > 0:
+                opened = np.flatnonzero((dm < -float(ds.backlash.values[m])).any(axis=(0, 1, 2)))
+                sl = (f"slice {opened[0] + 1}" if opened.size == 1 else
+                      f"slices {opened[0] + 1}-{opened[-1] + 1}") if opened.size else ""
+                txt = f"{name} {1e6 * gap:.2f} um" + (f" ({sl} of {dm.shape[-1]})"
+                                                       if sl else "")
+                if late is not None and late.any():
+                    txt += f", {1e6 * max(0.0, -float(dm[late].min())):.2f} um after it"
+                gaps.append(txt)
+        if gaps:
+            where = "; largest gap " + "; ".join(gaps)
+            if late is not None and late.any():
+                where = (f"; largest gap, and after the start-up (t >= "
+                         f"{float(ds.attrs['settle_time']):g} s): " + "; ".join(gaps))
     return (f"the drive flanks separated by more than the backlash (sun-planet {jb[0]} um, "
             f"ring-planet {jb[1]} um; set gears.*.tooth_thickness_allowance for the real "
-            f"one) at {n} samples: the coast flanks would touch, which is not modelled "
+            f"one) at {n} samples{where}: the coast flanks would touch, which is not modelled "
             f"(solver.coast_flanks = true models them)")
 
 

@@ -46,7 +46,7 @@ from planetflex.studies.cases import Case
 
 Analysis = Callable[[Config], xr.Dataset]
 Backend = Literal["serial", "process", "dask"]
-WindowSpec = tuple[float, float] | Literal["steady"] | None
+WindowSpec = tuple[float, float] | Literal["steady", "settled"] | None
 
 
 @dataclass(frozen=True)
@@ -101,6 +101,13 @@ class _Outcome:
 def _window(ds: xr.Dataset, spec: WindowSpec) -> tuple[float, float] | None:
     if spec == "steady":
         return metrics.steady_window(ds)
+    if spec == "settled":
+        # after the start-up the run summary skips too (solver.settle_time)
+        settle = float(ds.attrs.get("settle_time", 0.0))
+        if metrics.sample_dim(ds) != "time" or settle <= 0:
+            return None
+        t = np.asarray(ds["time"].values, dtype=float)
+        return (settle, float(t[-1])) if t[-1] >= settle else None
     return spec
 
 
