@@ -60,7 +60,7 @@ def _x(ds: xr.Dataset) -> tuple[np.ndarray, str]:
 
 def _title(runs: list[tuple[str, xr.Dataset]]) -> str:
     t = str(runs[0][1].attrs.get("title", "")).strip()
-    return f" - {t}" if t and len(runs) == 1 else ""
+    return f"\n{t}" if t and len(runs) == 1 else ""     # second line: titles stay in the frame
 
 
 def _save(fig: Figure, path: str | Path, dpi: int) -> Path:
@@ -272,26 +272,44 @@ def plot_tooth_loads(ds: Runs, path: str | Path, planet: int = 1, dpi: int = 150
 
 # ------------------------------------------------------------------ Fig. 28
 
+def _settle(d: xr.Dataset) -> float:
+    """The run's start-up (attribute ``settle_time``, s) if it leaves samples after it."""
+    st = float(d.attrs.get("settle_time", 0.0)) if "time" in d.dims else 0.0
+    return st if st > 0 and float(d["time"].values[-1]) > st else 0.0
+
+
 def plot_load_sharing(ds: Runs, path: str | Path, dpi: int = 150) -> Path:
     """Load-sharing coefficient K_gamma (Eq. 36) of the ring-planet meshes (solid, the
-    paper's) and the sun-planet meshes (thin) (Figs. 28, 35)."""
+    paper's) and the sun-planet meshes (thin) (Figs. 28, 35). Runs from rest get a second
+    panel after their start-up (``settle_time``), where the legend gives the maxima."""
     runs = _runs(ds)
-    fig = Figure(figsize=(8.0, 4.5), layout="constrained")
-    ax = fig.subplots()
+    settle = max(_settle(d) for _, d in runs)
+    fig = Figure(figsize=(8.0, 6.5 if settle else 4.5), layout="constrained")
+    axs = list(fig.subplots(2 if settle else 1, 1, squeeze=False)[:, 0])
     for i, (label, d) in enumerate(runs):
         _need(d, "mesh_load")
         x, xlabel = _x(d)
         kg = metrics.load_sharing(d, mesh=None)
-        ax.plot(x, kg.sel(mesh="ring_planet").values, color=f"C{i}", lw=1.0,
-                label=f"{label} ring-planet (max {float(kg.sel(mesh='ring_planet').max()):.4f})")
-        ax.plot(x, kg.sel(mesh="sun_planet").values, color=f"C{i}", lw=0.6, ls=":",
-                label=f"{label} sun-planet (max {float(kg.sel(mesh='sun_planet').max()):.4f})")
-    ax.axhline(1.0, color="k", lw=0.5)
-    ax.set_xlabel(_x(runs[0][1])[1])
-    ax.set_ylabel("load-sharing coefficient K_gamma [-]")
-    ax.set_title("Load-sharing coefficient (Eq. 36; paper Figs. 28, 35)" + _title(runs))
-    ax.grid(alpha=0.3)
-    _legend(ax, loc="upper right")
+        for r, ax in enumerate(axs):
+            keep = x >= settle if r else np.ones(x.shape, dtype=bool)
+            for mesh, lw, ls in (("ring_planet", 1.0, "-"), ("sun_planet", 0.6, ":")):
+                v = kg.sel(mesh=mesh).values
+                top = float(np.nanmax(v[keep])) if keep.any() else float("nan")
+                ax.plot(x[keep], v[keep], color=f"C{i}", lw=lw, ls=ls,
+                        label=f"{label} {mesh.replace('_', '-')} (max {top:.4f})")
+    for r, ax in enumerate(axs):
+        ax.axhline(1.0, color="k", lw=0.5)
+        ax.set_ylabel("K_gamma [-]" if r else "load-sharing coefficient K_gamma [-]")
+        ax.grid(alpha=0.3)
+        _legend(ax, loc="upper right")
+    if settle:
+        axs[0].axvspan(float(_x(runs[0][1])[0][0]), settle, color="0.9", zorder=0)
+        axs[0].annotate("start-up", (settle, 1.0), xytext=(-4, 4), ha="right",
+                        textcoords="offset points", fontsize=7, color="0.4")
+        axs[1].set_title(f"after the start-up (t >= {settle:g} s, solver.settle_time)",
+                         fontsize=9)
+    axs[-1].set_xlabel(_x(runs[0][1])[1])
+    axs[0].set_title("Load-sharing coefficient (Eq. 36; paper Figs. 28, 35)" + _title(runs))
     return _save(fig, path, dpi)
 
 

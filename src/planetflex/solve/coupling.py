@@ -14,8 +14,11 @@ layout in :mod:`planetflex.solve.pairs`.
 Cost (docs/solvers.md): the hot path is a fixed sequence of about 45 small numpy/LAPACK
 calls on preallocated buffers -- per step one product for ``W^T R`` pair by pair, two for the
 Schur matrix, one ``dgesv`` (factorization and both right-hand sides), the scalar Newton
-iteration of the load law in Python, and four products for the end state and its pair
-coordinates, which the contact law, the residual and the outputs share.
+iteration of the load law in Python, and three small products for the end state on E
+(through ``R``, never the n modes) and its pair coordinates, which the contact law, the
+residual and the outputs share; the modal end state once per step (one product with
+``Phi_E``: the only per-step work proportional to nE x n besides the explicit part's
+projection).
 """
 
 from __future__ import annotations
@@ -87,6 +90,7 @@ class EngagedCoupling(EngagedSet):
         self.workX1 = self.workX.reshape(-1)
         self.theta_end = 0.0                        # theta_c of the last end state
         self.theta_hat = 0.0                        # theta_c of the last explicit part
+        self.since_state_check = 0                  # steps since q_E was taken from Xout
         self.dtheta = 0.0                           # theta_end - theta_hat of the last step
         self.has_e = False                          # any gap error in the step's slices
         # work counters (copied into the run's WorkCounters)
@@ -208,9 +212,16 @@ class EngagedCoupling(EngagedSet):
         self.scale4[2] = 1.0
         self.scale4[2, self.theta_row] = 0.0
 
+    def _on_E(self, X: FloatArray, out: FloatArray) -> None:
+        """``out = Phi_E X[:2]^T`` row by row: two matrix-vector products stream ``Phi_E``
+        (nE x n, the step's largest operand) at about half the cost of one (2 x n) x (n x nE)
+        product, which BLAS handles poorly at two rows."""
+        _matmul(self.PhiE, X[0], out=out[0])
+        _matmul(self.PhiE, X[1], out=out[1])
+
     def predict_theta(self, Xh: FloatArray) -> float:
         """Project the explicit part ``Xh`` on E (``q_E``, ``q'_E``); its theta_c."""
-        _matmul(Xh[:2], self.PhiET, out=self.qEh)
+        self._on_E(Xh, self.qEh)
         self.rebuilt = False
         self.theta_hat = float(self.qEh[0, self.theta_row])
         return self.theta_hat
@@ -218,7 +229,7 @@ class EngagedCoupling(EngagedSet):
     def project_hat(self, Xh: FloatArray) -> None:
         """Pair coordinates ``Yhat`` of the explicit part (after :meth:`setup`)."""
         if self.rebuilt:                              # E changed since predict_theta
-            _matmul(Xh[:2], self.PhiET, out=self.qEh)
+            self._on_E(Xh, self.qEh)
             self.rebuilt = False
         _matmul(self.WT, self.QH, out=self.Yz)
 
@@ -266,7 +277,7 @@ class EngagedCoupling(EngagedSet):
 
     def project_end(self, X: FloatArray) -> None:
         """End coordinates ``q_E`` and pair coordinates ``Y_end`` of the modal state ``X``."""
-        _matmul(X[:2], self.PhiET, out=self.qEe)
+        self._on_E(X, self.qEe)
         _matmul(self.WT, self.qEeT, out=self.YeT)
 
     def start_forces(self, X: FloatArray, st: SliceState) -> None:
@@ -293,8 +304,9 @@ class EngagedCoupling(EngagedSet):
         np.matmul(self.fE, self.PhiEn, out=self.g_u)
 
     def solve(self, st: SliceState, Xh: FloatArray, Xout: FloatArray) -> None:
-        """End forces ``g``, their modal force ``g_u``, the end state ``Xout`` and its pair
-        coordinates, for the current active set.
+        """End forces ``g`` and the end state on E (``q_E``, the pair coordinates) for the
+        current active set (the modal end state ``Xout`` follows once per step from
+        :meth:`end_state`).
 
         The system ``A g = M Yhat - h`` with ``A = I + M W^T R W`` (size 2 (P + 1)) has the
         identity as its rows for the load column ``L`` and the dummy column after it (no
@@ -393,19 +405,35 @@ class EngagedCoupling(EngagedSet):
         self.T_used, self.omega_prev, self.c_prev = T, omega, c
         if held:
             self.Fc = self.Fa + T * self.Fb
-        oneT, g, fE, g_u, workX = self.oneT, self.g, self.fE, self.g_u, self.workX
+        oneT, g, fE = self.oneT, self.g, self.fE
         oneT[1] = T
         mm(x, oneT, out=self.gp)
         g[L] = T
         mm(g, WT, out=fE)                                    # W g
-        mm(fE, self.PhiEn, out=g_u)                          # Phi_E^T (-W g)
-        if self.diagonal:                                    # Xout = Xh + Ce g_u
+        # end state on E through the response matrices: q_E = q_E hat - R (W g), the same
+        # as Phi_E (Xh + Ce g_u) with g_u = -Phi_E^T W g, without touching the n modes
+        # (the modal end state is formed once per step, by end_state)
+        mm(self.R2, fE, out=self.qEe)
+        _subtract(self.qEh, self.qEe, out=self.qEe)
+        mm(WT, self.qEeT, out=self.YeT)
+
+    def end_state(self, Xh: FloatArray, Xout: FloatArray) -> None:
+        """The modal force ``g_u`` of the converged end forces and the modal end state
+        ``Xout = Xh + Ce g_u``, once per step (after :meth:`end_forces`'s last solve). Every
+        ``verify_every`` steps ``q_E`` and ``Y_end`` are recomputed from ``Xout`` (the
+        projection the residual then checks), so that the response matrices ``R`` and the
+        modal state cannot drift apart unseen."""
+        g_u, workX = self.g_u, self.workX
+        _matmul(self.fE, self.PhiEn, out=g_u)               # Phi_E^T (-W g)
+        if self.diagonal:
             _multiply(self.Ce, g_u, out=workX)
         else:
-            mm(self.Ce, g_u, out=self.workX1)
+            _matmul(self.Ce, g_u, out=self.workX1)
         _add(Xh, workX, out=Xout)
-        mm(Xout[:2], self.PhiET, out=self.qEe)               # project_end
-        mm(WT, self.qEeT, out=self.YeT)
+        self.since_state_check += 1
+        if self.since_state_check >= self.verify_every:
+            self.since_state_check = 0
+            self.project_end(Xout)
 
     def end_forces(self, st: SliceState, Xh: FloatArray, Xout: FloatArray) -> None:
         """Converged end forces (contact active set and load law) and the end state ``Xout``
@@ -476,6 +504,7 @@ class EngagedCoupling(EngagedSet):
                 contact.hold(self, hold)
             self.assemble()
             self.solve(st, Xh, Xout)
+        self.end_state(Xh, Xout)
         self.contact_iterations += n_contact
         if n_contact > self.max_contact_iterations_seen:
             self.max_contact_iterations_seen = n_contact
