@@ -294,3 +294,21 @@ def test_dependent_held_slices_share_the_force(cls) -> None:
                                atol=1e-9 * np.max(one.slice_force))
     np.testing.assert_allclose(two.slice_force.sum(axis=1), one.slice_force[:, 0], rtol=1e-9,
                                atol=1e-9 * np.max(one.slice_force))
+
+
+@pytest.mark.parametrize("cls", [PIM, Newmark])
+def test_end_state_on_E_matches_the_modal_state(cls) -> None:
+    """The contact solve keeps the end state on the engaged coordinates through the response
+    matrices (q_E = q_E hat - R W g) and forms the modal end state once per step; checked
+    at every step (verify_pairs_every = 1: the residual is then evaluated at the projection
+    Phi_E X of the modal state, a second route to the same end state), the residual stays
+    at round-off, and the trajectory equals the default's (checked every 64 steps)."""
+    mesh = pair_mesh(7, damping=2e-5)
+    pb = rolling_problem(mesh=mesh, torque=torque, load=lambda w: 60.0 * w * abs(w),
+                         load_mass=0.05)
+    runs = [cls(pb, IntegratorSettings(dt=5e-5, output_every=1, verify_pairs_every=k)).run(0.03)
+            for k in (1, 64)]
+    assert all(r.success for r in runs)
+    assert runs[0].max_residual <= 1e-10
+    scale = np.max(np.abs(runs[1].q), axis=0) + 1e-30
+    assert np.max(np.abs(runs[0].q - runs[1].q) / scale) <= 1e-9
