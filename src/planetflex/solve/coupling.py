@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from scipy.linalg.lapack import dgesv as _dgesv
 
 from planetflex.errors import SimulationError
-from planetflex.solve import contact
+from planetflex.solve import contact, kernels
 from planetflex.solve.constant_part import LinearPropagator, ModalBasis
 from planetflex.solve.contract import DynamicProblem, SliceState
 from planetflex.solve.engaged import EngagedSet
@@ -248,22 +248,17 @@ class EngagedCoupling(EngagedSet):
         """Pair blocks ``M_p`` and ``h_p`` of the active set ``act``:
         ``sum_s act_s [t_i t_j; t_i e_s] (k_s, c_s)``."""
         if self.P:
-            np.multiply(self.KC, self.act, out=self.KCa)
-            np.matmul(self.Tc6, self.KCa.transpose(1, 2, 0), out=self.KS[:self.P])
+            kernels.assemble_pairs(self.KC, self.act, self.Tc6, self.KS)
 
     def trial(self) -> None:
         """Deflections ``D`` (and rates) and trial forces ``F = k d + c d'`` of every slice at
         ``Y_end`` (zero force outside the window: k = c = 0 there)."""
-        _matmul(self.YeJ, self.Tc, out=self.DDp)
-        if self.has_e:
-            np.subtract(self.D, self._e, out=self.D)
-        _multiply(self.KC, self.DD, out=self.FF)
-        _add(self.FF[0], self.FF[1], out=self.F)
+        kernels.trial_forces(self.YeJ, self.Tc, self._e, self.has_e, self.KC, self.DD,
+                             self.F, self.mn)
 
     def classify(self, out: BoolArray) -> None:
         """Contact law at the end state: carrying iff ``d > 0`` and ``k d + c d' > 0``."""
         self.trial()
-        np.minimum(self.F, self.D, out=self.mn)
         np.greater(self.mn, 0.0, out=out)
 
     def load_law(self, omega: float) -> tuple[float, float]:
@@ -527,6 +522,18 @@ class EngagedCoupling(EngagedSet):
         ``theta_end``.
         """
         dg, rf, L = self.dg, self.rf, self.L
+        if not self.c_idx.size:                           # the common case: compiled
+            dg_load = float(self.pb.load_torque(float(self.YeT[L, 1]))) - self.T_used
+            self.theta_end = theta = float(self.qEe[0, self.theta_row])
+            self.dtheta = theta - self.theta_hat
+            num, den, dev = kernels.residual_norms(self.Mb, self.YeP, self.h, self.has_e,
+                                                   self.g, dg_load, self.WT, self.scale4,
+                                                   self.qEe)
+            if dev > self.max_deviation:
+                raise SimulationError(f"a coordinate deviates by {dev:.3g} from rigid "
+                                      f"rolling (> max_deviation = {self.max_deviation:g}): "
+                                      f"the run diverged")
+            return num / den if den > 0 else num
         _matmul(self.Mb, self.YeP, out=self.dg3)
         if self.has_e:
             self.dg2 -= self.h
