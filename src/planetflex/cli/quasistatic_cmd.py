@@ -16,7 +16,9 @@ def register(app: typer.Typer) -> None:
     def quasistatic(
         config: Path | None = ConfigArg,
         model: str | None = typer.Option(None, "--model", help="rfcdm | rm"),
-        angles: int | None = typer.Option(None, "--angles", help="carrier angles per revolution"),
+        angles: int | None = typer.Option(None, "--angles", help="carrier angles over the span"),
+        span: str | None = typer.Option(None, "--span", help=(
+            "revolution (default) | mesh: one mesh cycle, 2 pi / zr of carrier rotation")),
         out: Path | None = typer.Option(None, "--out", help="write results.nc (and plots) here"),
         as_json: bool = typer.Option(False, "--json", help="one JSON object on stdout"),
     ) -> None:
@@ -31,8 +33,14 @@ def register(app: typer.Typer) -> None:
 
         if angles is not None and angles < 1:
             raise InputError("--angles", angles, "must be >= 1")
-        over = {"solver.quasistatic_angles": angles} if angles else None
-        cfg = get_config(config, over)
+        over: dict[str, object] = {}
+        if angles:
+            over["solver.quasistatic_angles"] = angles
+        if span is not None:
+            if span not in ("revolution", "mesh"):
+                raise InputError("--span", span, "must be revolution or mesh")
+            over["solver.quasistatic_span"] = span
+        cfg = get_config(config, over or None)
         system = build_with_status(cfg, model, as_json)
         with Progress(disable=as_json, transient=True) as bar:
             task = bar.add_task("quasi-static", total=cfg.solver.quasistatic_angles)
@@ -51,4 +59,7 @@ def register(app: typer.Typer) -> None:
             return
         data.pop("mesh_load_mean")
         data.pop("plots", None)
+        warning = data.pop("warnings", [])
         print_summary(data, f"quasi-static - {cfg.title}")
+        for line in warning:
+            typer.echo(f"warning: {line}", err=True)

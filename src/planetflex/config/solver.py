@@ -52,7 +52,11 @@ class Solver(Strict):
         "(omega dt)^2/12). The reference RM sits at 0.31; the RFCDM's ring-tooth masses on "
         "the mesh springs reach about 14 kHz, omega*dt = 2.7 at 3e-5 s (a local mode)"))
     quasistatic_angles: int = Field(250, ge=1, le=100000, description=(
-        "carrier angles over one revolution for the quasi-static analysis"))
+        "carrier angles of the quasi-static analysis, equally spaced over its span"))
+    quasistatic_span: Literal["revolution", "mesh"] = Field("revolution", description=(
+        "span of the quasi-static carrier angles: one carrier revolution (load sharing as "
+        "the planets pass the ring supports; paper Figs. 17, 24) or one mesh cycle, "
+        "2 pi / zr of carrier rotation (the tooth-load distribution through the cycle)"))
 
     @model_validator(mode="after")
     def _coast(self) -> Solver:

@@ -132,9 +132,12 @@ def run_quasistatic(cfg: Config, model: str | None = None, *, angles: np.ndarray
     zs, zr = cfg.gears.sun.teeth, cfg.gears.ring.teeth
     tin = cfg.loads.rated_torque if input_torque is None else input_torque
     ts = tin * zs / (zs + zr)
+    warn = ""
     if angles is None:
         n = cfg.solver.quasistatic_angles
-        angles = 2 * math.pi * np.arange(n) / n
+        span = 2 * math.pi if cfg.solver.quasistatic_span == "revolution" else 2 * math.pi / zr
+        angles = span * np.arange(n) / n
+        warn = quasistatic_sampling_warning(n, cfg.solver.quasistatic_span, zr)
     prob = QuasiStaticProblem(K=system.K, theta_index=system.theta_index,
                               load_index=system.load_index, mesh=mesh,
                               constant_force=system.constant_force)
@@ -159,7 +162,26 @@ def run_quasistatic(cfg: Config, model: str | None = None, *, angles: np.ndarray
         input_torque=np.full(len(angles), tin), load_torque=np.full(len(angles), ts),
         backlash=stage_backlash(e.geometry),
         coast_force=f_all[:, nd:] if f_all.shape[1] > nd else None,
-        attrs=_attrs(cfg, name, analysis="quasistatic", status="completed", message=""))
+        attrs=_attrs(cfg, name, analysis="quasistatic", status="completed", message="",
+                     quasistatic_span=cfg.solver.quasistatic_span, warnings=warn))
+
+
+#: fewer samples per mesh cycle than this over a revolution: the tooth-load curves alias
+MIN_SAMPLES_PER_MESH_CYCLE = 10
+
+
+def quasistatic_sampling_warning(angles: int, span: str, ring_teeth: int) -> str:
+    """A one-line warning when a revolution sweep samples each mesh cycle (2 pi / zr of
+    carrier rotation) fewer than 10 times: the tooth-load and mesh-load curves over the
+    angle are then aliased (K_gamma at each angle stays exact); empty otherwise."""
+    per_cycle = angles / ring_teeth
+    if span != "revolution" or per_cycle >= MIN_SAMPLES_PER_MESH_CYCLE:
+        return ""
+    return (f"{angles} angles over a revolution sample each mesh cycle (zr = {ring_teeth}) "
+            f"{per_cycle:.2g} times: tooth-load curves over the angle are aliased (every "
+            f"sample is exact); for the load distribution through the mesh cycle use "
+            f"solver.quasistatic_span = \"mesh\" (--span mesh), or "
+            f">= {MIN_SAMPLES_PER_MESH_CYCLE * ring_teeth} angles")
 
 
 def check_time_step(system: SystemModel, dt: float, limit: float,
