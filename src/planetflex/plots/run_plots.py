@@ -278,6 +278,13 @@ def _settle(d: xr.Dataset) -> float:
     return st if st > 0 and float(d["time"].values[-1]) > st else 0.0
 
 
+def _window_note(window: metrics.Window) -> str:
+    """A title line naming the samples a windowed figure uses."""
+    if window is None:
+        return ""
+    return f"\nsamples {float(window[0]):.4g} .. {float(window[1]):.4g}"
+
+
 def plot_load_sharing(ds: Runs, path: str | Path, dpi: int = 150) -> Path:
     """Load-sharing coefficient K_gamma (Eq. 36) of the ring-planet meshes (solid, the
     paper's) and the sun-planet meshes (thin) (Figs. 28, 35). Runs from rest get a second
@@ -343,7 +350,8 @@ def plot_rms(ds: Runs, path: str | Path, window: metrics.Window = None, dpi: int
         ax.bar(pos, np.asarray(vals) * UM, width=width, color=f"C{i}", label=label)
     ax.set_xticks(np.arange(len(names)), names, rotation=30, ha="right")
     ax.set_ylabel("RMS of u_eq [um]")
-    ax.set_title("RMS values of vibration displacements (Eq. 37; paper Fig. 36)" + _title(runs))
+    ax.set_title("RMS values of vibration displacements (Eq. 37; paper Fig. 36)" + _title(runs)
+                 + _window_note(window))
     ax.grid(alpha=0.3, axis="y")
     _legend(ax, loc="upper right")
     return _save(fig, path, dpi)
@@ -378,7 +386,8 @@ def plot_spectrum(ds: Runs, path: str | Path, var: str = "mesh_load", window: me
     unit = runs[0][1][var].attrs.get("units", "")
     ax.set_xlabel("frequency [Hz]" if units == "Hz" else "order [per carrier revolution]")
     ax.set_ylabel(f"amplitude [{unit}]")
-    ax.set_title(f"Amplitude spectrum of {var.replace('_', ' ')}" + (f" ({sel})" if sel else ""))
+    ax.set_title(f"Amplitude spectrum of {var.replace('_', ' ')}" + (f" ({sel})" if sel else "")
+                 + _window_note(window))
     ax.grid(alpha=0.3)
     _legend(ax, loc="upper right")
     return _save(fig, path, dpi)
@@ -409,8 +418,16 @@ def plot_all(ds: Runs, outdir: str | Path, window: metrics.Window = None, planet
              dpi: int = 150) -> list[Path]:
     """Every figure the first run's variables allow, as PNG files in ``outdir``."""
     out = Path(outdir)
-    d0 = _runs(ds)[0][1]
+    runs = _runs(ds)
+    d0 = runs[0][1]
     timed = metrics.sample_dim(d0) == "time"
+    if window is None and timed:
+        # RMS and spectra after the start-up of runs from rest (their settle_time), as the
+        # run summary; the time histories show everything
+        settle = max(_settle(d) for _, d in runs)
+        end = min(float(d["time"].values[-1]) for _, d in runs)
+        if 0 < settle < end:
+            window = (settle, end)
     jobs: list[tuple[str, tuple[str, ...], Callable[..., Path], dict[str, Any]]] = [
         ("carrier_speed.png", ("theta_c",) if timed else ("<time>",), plot_carrier_speed, {}),
         ("engaged_teeth.png", ("sun_tooth", "ring_tooth_engaged", "theta_c"),
