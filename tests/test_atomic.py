@@ -49,3 +49,13 @@ def test_figures_are_written_in_the_suffix_format(tmp_path: Path) -> None:
     assert pdf.read_bytes()[:5] == b"%PDF-"
     assert b"<svg" in svg.read_bytes()[:400]
     assert _leftovers(tmp_path) == [] and _leftovers(tmp_path / "deep") == []
+
+
+def test_files_get_the_mode_of_a_plain_open(tmp_path: Path) -> None:
+    """mkstemp creates 0600 files; the written file has the mode open() would give it."""
+    import os
+
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")
+    done = write_text_atomic(tmp_path / "atomic.txt", "x")
+    assert os.stat(done).st_mode & 0o777 == os.stat(plain).st_mode & 0o777

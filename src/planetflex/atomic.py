@@ -17,6 +17,16 @@ from pathlib import Path
 from typing import IO
 
 
+def _file_mode() -> int:
+    """The mode ``open`` gives a new file: 0o666 less the process umask (read once)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+_FILE_MODE = _file_mode()
+
+
 @contextmanager
 def atomic_target(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on a clean exit it is synced and renamed to it.
@@ -33,6 +43,7 @@ def atomic_target(path: str | os.PathLike[str]) -> Iterator[Path]:
         yield Path(tmp)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
+        os.chmod(tmp, _FILE_MODE)          # mkstemp makes 0600; a new file gets 0666 & ~umask
         os.replace(tmp, p)
     except BaseException:
         if os.path.exists(tmp):
