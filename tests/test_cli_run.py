@@ -102,3 +102,20 @@ def test_summary_skips_the_start_up() -> None:
     s = summary(ds)
     assert abs(s["load_sharing_max"] - np.nanmax(kg)) < 1e-12
     assert "shorter" in s["load_sharing_basis"]
+
+
+def test_ctrl_c_exit_code_and_message(monkeypatch, capsys, tmp_path: Path) -> None:
+    """Ctrl-C during `run`: exit code 130 and one line naming where the samples are."""
+    import planetflex.solve.driver as driver
+    from planetflex.cli import main
+    from planetflex.solve.integrator import IntegrationInterrupted
+
+    def interrupted(*args, **kwargs):  # type: ignore[no-untyped-def]
+        raise IntegrationInterrupted("step 7 (t = 0.0002 s): interrupted by the user; the "
+                                     "samples so far are in X/results.nc", None, None, None)
+
+    monkeypatch.setattr(driver, "run_dynamics", interrupted)
+    code = main(["run", "--model", "rm", "--out", str(tmp_path), "--no-plots"])
+    err = capsys.readouterr().err
+    assert code == 130
+    assert "planetflex: step 7 (t = 0.0002 s): interrupted by the user" in err

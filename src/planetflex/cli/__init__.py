@@ -16,6 +16,7 @@ from planetflex.cli import (
     modes_cmd,
     plot_cmd,
     quasistatic_cmd,
+    recover_cmd,
     run_cmd,
     study_cmd,
     tvms_cmd,
@@ -40,14 +41,15 @@ def _root() -> None:
 
 
 for _module in (init_cmd, geometry_cmd, tvms_cmd, modes_cmd, quasistatic_cmd, run_cmd,
-                plot_cmd, study_cmd):
+                plot_cmd, study_cmd, recover_cmd):
     _module.register(app)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning planetflex errors into one line and an exit code."""
     try:
-        app(args=argv, standalone_mode=False)
+        # without standalone mode typer returns the code of an Exit, Ctrl-C's 130 included
+        rv = app(args=argv, standalone_mode=False)
     except PlanetflexError as exc:
         print(f"planetflex: error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -63,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
             show()
             return code
         raise
-    return 0
+    return rv if isinstance(rv, int) else 0
 
 
 if __name__ == "__main__":

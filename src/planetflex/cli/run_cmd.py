@@ -144,6 +144,7 @@ def register(app: typer.Typer) -> None:
         from planetflex.errors import InputError
         from planetflex.results.io import write_dataset
         from planetflex.solve.driver import run_dynamics
+        from planetflex.solve.integrator import IntegrationInterrupted
 
         if duration is not None and duration <= 0:
             raise InputError("--duration", duration, "must be > 0")
@@ -163,9 +164,14 @@ def register(app: typer.Typer) -> None:
                         f"{p['steps_per_second']:.0f} steps/s")
                 bar.update(task, completed=p["fraction"], info=info)
 
-            ds = run_dynamics(cfg, model, profile=profile, duration=duration,
-                              revolutions=revolutions, integrator=integrator, out_dir=out,
-                              progress=progress, system=system)
+            try:
+                ds = run_dynamics(cfg, model, profile=profile, duration=duration,
+                                  revolutions=revolutions, integrator=integrator, out_dir=out,
+                                  progress=progress, system=system)
+            except IntegrationInterrupted as exc:        # Ctrl-C: say where the samples are
+                bar.stop()
+                typer.echo(f"planetflex: {exc}", err=True)
+                raise typer.Exit(exc.exit_code) from None
             bar.update(task, completed=1.0)
         path = write_dataset(ds, out / "results.nc")
         pngs = [] if no_plots else _plots(ds, out)

@@ -235,6 +235,10 @@ def quasistatic_start(system: SystemModel, cfg: Config) -> tuple[np.ndarray, np.
     return st.q, qd
 
 
+#: the sampled fields of an integration result (concatenated when partial saves are merged)
+_SAMPLED = ("t", "q", "qd", "theta_mesh", "input_torque", "load_torque", "slice_force",
+            "slice_deflection", "contact")
+
 #: start-up from rest excluded from the run summary unless solver.settle_time says otherwise [s]
 SETTLE_FROM_REST = 0.1
 
@@ -259,7 +263,11 @@ def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None =
     ``status = "failed"`` and the message naming step, time and cause (and, with
     ``out_dir``, written to disk before the error propagates to the caller).
     """
-    from planetflex.solve.integrator import IntegrationFailure, IntegratorSettings
+    from planetflex.solve.integrator import (
+        IntegrationFailure,
+        IntegrationInterrupted,
+        IntegratorSettings,
+    )
     from planetflex.solve.newmark import Newmark
     from planetflex.solve.pim import PIM
 
@@ -301,18 +309,33 @@ def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None =
             progress({"t": p.t, "theta_c": p.theta_c, "omega_c": p.omega_c,
                       "steps_per_second": p.steps_per_second, "fraction": min(frac, 1.0)})
 
-    # crash safety: every chunk of samples is saved as it comes (results.partial/); a run
-    # killed outright leaves them for planetflex.results.io.recover
+    # crash safety: the samples are saved as they come (results.partial/), at most every
+    # solver.save_every seconds of wall time (each save rebuilds and compresses a Dataset:
+    # about a second per 2048 samples); a run killed outright leaves them for
+    # planetflex.results.io.recover and loses at most that much computation
     writer = None
     on_chunk = None
     if out_dir is not None:
+        import dataclasses
+        import time
+
         from planetflex.results.io import PartialWriter
 
         writer = PartialWriter(Path(out_dir) / "results.nc")
+        pending: list[Any] = []
+        last_save = [time.perf_counter()]
 
         def on_chunk(chunk: Any) -> None:
             if chunk.t.size:
-                writer.append(dataset_from_integration(system, cfg, chunk, name, scheme))
+                pending.append(chunk)
+            if not pending or time.perf_counter() - last_save[0] < cfg.solver.save_every:
+                return
+            part = pending[0] if len(pending) == 1 else dataclasses.replace(
+                pending[-1], **{k: np.concatenate([getattr(c, k) for c in pending])
+                                for k in _SAMPLED})
+            pending.clear()
+            writer.append(dataset_from_integration(system, cfg, part, name, scheme))
+            last_save[0] = time.perf_counter()
 
     failure: SimulationError | None = None
     try:
@@ -333,10 +356,15 @@ def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None =
 
         shutil.rmtree(writer.folder, ignore_errors=True)
     if failure is not None:
-        ds.attrs.update(status="failed", message=str(failure))
+        interrupted = isinstance(failure, IntegrationInterrupted)
+        ds.attrs.update(status="interrupted" if interrupted else "failed", message=str(failure))
         if out_dir is not None:
             from planetflex.results.io import write_dataset
-            write_dataset(ds, Path(out_dir) / "results.nc")
+            path = write_dataset(ds, Path(out_dir) / "results.nc")
+            if interrupted:
+                raise IntegrationInterrupted(
+                    f"{failure.args[0] if failure.args else failure}; the samples so far are "
+                    f"in {path} (status interrupted)", None, None, res) from failure
         raise failure
     return ds
 

@@ -191,6 +191,17 @@ class IntegrationFailure(SimulationError):
         self.result = result
 
 
+class IntegrationInterrupted(IntegrationFailure, KeyboardInterrupt):
+    """Ctrl-C during a run: ``result`` holds the samples computed so far. Both a
+    :class:`SimulationError` (one line, no traceback, exit code 130 on the command line) and
+    a ``KeyboardInterrupt`` (code that stops on interrupts still does)."""
+
+    exit_code = 130
+
+
+#: IntegrationResult.status of a run stopped by Ctrl-C (-1: failed; 0, 1: completed)
+INTERRUPTED = -2
+
 ChunkCallback = Callable[[IntegrationResult], None]
 ProgressCallback = Callable[[Progress], None]
 
@@ -247,6 +258,9 @@ class Integrator(ABC):
         else:   # the step's products are small: threads only add overhead and contention
             with threadpool_limits(limits=self.settings.blas_threads, user_api="blas"):
                 result = loop.execute()
+        if result.status == INTERRUPTED:            # never swallowed
+            raise IntegrationInterrupted(loop.failure_message, loop.failure_step,
+                                         loop.failure_time, result)
         if not result.success and raise_on_failure:
             raise IntegrationFailure(loop.failure_message, loop.failure_step,
                                      loop.failure_time, result)
@@ -399,6 +413,12 @@ class _TimeLoop:
                 if stop:
                     status, message = 1, "reached stop_angle"
                     break
+        except KeyboardInterrupt:
+            status = INTERRUPTED
+            self.failure_message = "interrupted by the user"
+            self.failure_step = step
+            self.failure_time = self.t0 + step * s.dt
+            message = f"step {step} (t = {self.failure_time:.6g} s): {self.failure_message}"
         except (SimulationError, FloatingPointError, np.linalg.LinAlgError) as exc:
             status = -1
             self.failure_message = exc.args[0] if exc.args else str(exc)
