@@ -156,6 +156,8 @@ class EngagedCoupling(EngagedSet):
         self.piv = np.zeros(L, dtype=np.int32)
         self.x_full = np.zeros((L, 2), order="F")     # forces of the reduced solve
         self.pair_on = np.zeros(P, dtype=bool)
+        self._on_key = b""                            # pair_on of the cached gathers
+        self._on = self._cols = np.zeros(0, dtype=np.intp)
         self.ab_idx = np.arange(2)[None, :]
         self.Mbp, self.hp = self.Mb[:P], self.h[:P]
         self.omega_prev = 0.0                         # converged load speed, its slope
@@ -356,8 +358,12 @@ class EngagedCoupling(EngagedSet):
         x.fill(0.0)
         if not n_on:
             return x
-        on = np.flatnonzero(self.pair_on)
-        cols = (2 * on[:, None] + self.ab_idx).reshape(-1)
+        key = self.pair_on.tobytes()                  # the loaded pairs rarely change
+        if key != self._on_key:
+            self._on_key = key
+            self._on = np.flatnonzero(self.pair_on)
+            self._cols = (2 * self._on[:, None] + self.ab_idx).reshape(-1)
+        on, cols = self._on, self._cols
         Mb = self.Mbp[on]
         XK = _matmul(Mb, self.SR4p[on]).reshape(2 * n_on, -1)
         AT = _matmul(self.WTp[cols], XK.T)
