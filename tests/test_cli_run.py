@@ -97,6 +97,9 @@ def test_summary_skips_the_start_up() -> None:
     assert abs(s["load_sharing_max_startup"] - kg[~late].max()) < 1e-12
     assert s["load_sharing_max_startup"] > 1.3 > s["load_sharing_max"]
     assert abs(s["mesh_load_mean_sun_planet"] - load[late, :, 0].mean()) < 1e-6
+    tooth = ds.tooth_load.sel(mesh="ring_planet").values
+    assert s["peak_tooth_load_settled_ring_planet"] == float(tooth[late].max())
+    assert s["peak_tooth_load_ring_planet"] == float(tooth.max())
     assert "settle_time" in s["load_sharing_basis"]
     ds.attrs["settle_time"] = 1.0                         # longer than the run: all samples
     s = summary(ds)

@@ -40,7 +40,10 @@ def summary(ds: Any) -> dict[str, Any]:
         settled = np.ones_like(coord, dtype=bool)
     startup_max = float("nan")
     for m in ("sun_planet", "ring_planet"):
-        out[f"peak_tooth_load_{m}"] = float(ds.tooth_load.sel(mesh=m).max())
+        tooth = ds.tooth_load.sel(mesh=m).values
+        out[f"peak_tooth_load_{m}"] = float(tooth.max())
+        if settle > 0 and not settled.all():
+            out[f"peak_tooth_load_settled_{m}"] = float(tooth[settled].max())
         load = ds.mesh_load.sel(mesh=m).values
         out[f"mesh_load_mean_{m}"] = float(load[settled].mean()) if load.size else float("nan")
         # K_gamma over the loaded samples only: from rest the first milliseconds carry a few
