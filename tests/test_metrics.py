@@ -340,3 +340,19 @@ def test_summary_figures(ds):
     assert s["separation_events"] == 0.0
     part = M.summary(ds.drop_vars(["sun_displacement", "transmission_error"]))
     assert math.isnan(part["rms_ueq_sun"]) and math.isnan(part["te_peak_to_peak"])
+
+
+def test_settled_window() -> None:
+    """After the run's settle_time; None without a start-up, past the end, or quasi-static."""
+    from planetflex.results.metrics import settled_window
+
+    ds = make_dataset(n=400, dt=1e-3)
+    ds.attrs["settle_time"] = 0.1
+    assert settled_window(ds) == (0.1, float(ds.time[-1]))
+    ds.attrs["settle_time"] = 1.0
+    assert settled_window(ds) is None
+    del ds.attrs["settle_time"]
+    assert settled_window(ds) is None
+    qs = make_dataset(n=40, sample_dim="angle")
+    qs.attrs["settle_time"] = 0.1
+    assert settled_window(qs) is None

@@ -26,10 +26,13 @@ def summary(ds: Any) -> dict[str, Any]:
         out["final_sun_speed"] = float(ds.sun_speed[-1])
         out["simulated_time"] = float(ds[dim][-1])
     out["final_theta_c"] = float(ds.theta_c[-1])
+    from planetflex.results.metrics import settled_window
+
     coord = np.asarray(ds[dim].values, dtype=float)
     settle = float(ds.attrs.get("settle_time", 0.0)) if dim == "time" else 0.0
-    settled = coord >= settle
-    if settle > 0 and settled.any():
+    window = settled_window(ds)
+    if window is not None:
+        settled = coord >= window[0]
         basis = (f"t >= {settle:g} s (the start-up is excluded: solver.settle_time) and mean "
                  f"mesh load at least {LOADED:.0%} of its peak")
     else:

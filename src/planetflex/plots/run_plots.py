@@ -274,8 +274,8 @@ def plot_tooth_loads(ds: Runs, path: str | Path, planet: int = 1, dpi: int = 150
 
 def _settle(d: xr.Dataset) -> float:
     """The run's start-up (attribute ``settle_time``, s) if it leaves samples after it."""
-    st = float(d.attrs.get("settle_time", 0.0)) if "time" in d.dims else 0.0
-    return st if st > 0 and float(d["time"].values[-1]) > st else 0.0
+    w = metrics.settled_window(d)
+    return w[0] if w is not None else 0.0
 
 
 def _window_note(window: metrics.Window) -> str:

@@ -437,6 +437,17 @@ def separation_events(ds: xr.Dataset, window: Window = None) -> list[SeparationE
 
 # --------------------------------------------------------------- steady state
 
+def settled_window(ds: xr.Dataset) -> tuple[float, float] | None:
+    """``(settle_time, last time)`` of a time record whose ``settle_time`` attribute (the
+    start-up of a run from rest, ``solver.settle_time``) leaves samples after it; ``None``
+    for quasi-static records, runs without a start-up, or runs shorter than it."""
+    if sample_dim(ds) != "time":
+        return None
+    settle = float(ds.attrs.get("settle_time", 0.0))
+    end = float(ds["time"].values[-1])
+    return (settle, end) if 0 < settle < end else None
+
+
 def steady_window(ds: xr.Dataset, rel_tol: float = 1e-3, before: float | None = None,
                   average_over: float | None = None, min_length: float = 0.0
                   ) -> tuple[float, float] | None:

@@ -108,17 +108,14 @@ class EngagedCoupling(EngagedSet):
         # slice-axis-last layouts throughout (long contiguous inner loops)
         self.KC = np.zeros((2, P, S))                 # (k, c) of the step
         self.KC2 = self.KC.reshape(2 * P, S)
-        self.KCa = np.zeros((2, P, S))                # (k, c) of the active slices
         self.KS = np.zeros((P + 1, 6, 2))             # sum_s [t_i t_j; t_i e] (k, c)
         self.Mb = self.KS[:, :4, :].reshape(P + 1, 2, 4)  # M_p (class docstring)
         assert P == 0 or np.shares_memory(self.Mb, self.KS)
         self.h = self.KS[:, 4:6, 0]                   # h_p; the load pair stays 0
         self.Kb, self.Cb = self.Mb[..., 0::2], self.Mb[..., 1::2]
         self.DD = np.zeros((2, P, S))                 # deflection d and rate d' per slice
-        self.DDp = self.DD.transpose(1, 0, 2)         # (P, 2, S) view: the product's output
         self.D = self.DD[0]
         self.F = np.zeros((P, S))                     # trial force k d + c d'
-        self.FF = np.zeros((2, P, S))
         self.mn = np.zeros((P, S))
         def flags() -> BoolArray:
             return np.zeros((P, S), dtype=bool)
@@ -520,40 +517,33 @@ class EngagedCoupling(EngagedSet):
     def residual(self) -> float:
         """Relative equation-of-motion residual of the end state of :meth:`end_forces`.
 
-        The end pair coordinates are those recomputed from the end modal state
-        (:meth:`project_end`); the mismatch of the forces of the converged law there with the
-        forces used, ``W (M Y_end - h - g)`` plus ``T_L(omega) - T_used`` on the load column,
+        At the end pair coordinates (through R, every ``verify_every`` steps recomputed from
+        the modal end state, :meth:`end_state`), the mismatch of the forces of the converged
+        law there with the forces used, ``W (M Y_end - h - g)`` plus ``T_L(omega) - T_used`` on the load column,
         in rows scaled by ``diag(K + K_mesh)`` (``J_eff/dt^2`` on theta_c), relative to the
         scaled forces used. Also the divergence guard on the engaged deviations, and
         ``theta_end``.
         """
         dg, rf, L = self.dg, self.rf, self.L
+        dg_load = float(self.pb.load_torque(float(self.YeT[L, 1]))) - self.T_used
+        self.theta_end = theta = float(self.qEe[0, self.theta_row])
+        self.dtheta = theta - self.theta_hat              # = phi_theta . Ce g_u
         if not self.c_idx.size:                           # the common case: compiled
-            dg_load = float(self.pb.load_torque(float(self.YeT[L, 1]))) - self.T_used
-            self.theta_end = theta = float(self.qEe[0, self.theta_row])
-            self.dtheta = theta - self.theta_hat
             num, den, dev = kernels.residual_norms(self.Mb, self.YeP, self.h, self.has_e,
                                                    self.g, dg_load, self.WT, self.scale4,
                                                    self.qEe)
-            if dev > self.max_deviation:
-                raise SimulationError(f"a coordinate deviates by {dev:.3g} from rigid "
-                                      f"rolling (> max_deviation = {self.max_deviation:g}): "
-                                      f"the run diverged")
-            return num / den if den > 0 else num
-        _matmul(self.Mb, self.YeP, out=self.dg3)
-        if self.has_e:
-            self.dg2 -= self.h
-        if self.c_idx.size:
+        else:                                             # held slices add their forces
+            _matmul(self.Mb, self.YeP, out=self.dg3)
+            if self.has_e:
+                self.dg2 -= self.h
             contact.add_held_forces(self, dg)
-        _subtract(dg, self.g, out=dg)
-        dg[L] = float(self.pb.load_torque(float(self.YeT[L, 1]))) - self.T_used
-        self.theta_end = theta = float(self.qEe[0, self.theta_row])
-        self.dtheta = theta - self.theta_hat              # = phi_theta . Ce g_u
-        _matmul(self.dgg, self.WT, out=self.rf2)              # rows: W dg, W g
-        _multiply(rf, self.scale4, out=rf)
-        _absolute(rf, out=rf)
-        _maxreduce(rf, axis=1, out=self.nd)
-        num, den, dev, _ = self.nd.tolist()
+            _subtract(dg, self.g, out=dg)
+            dg[L] = dg_load
+            _matmul(self.dgg, self.WT, out=self.rf2)          # rows: W dg, W g
+            _multiply(rf, self.scale4, out=rf)                # (q_E, q'_E scaled in place)
+            _absolute(rf, out=rf)
+            _maxreduce(rf, axis=1, out=self.nd)
+            num, den, dev, _ = self.nd.tolist()
         if dev > self.max_deviation:
             raise SimulationError(f"a coordinate deviates by {dev:.3g} from rigid rolling "
                                   f"(> max_deviation = {self.max_deviation:g}): the run diverged")

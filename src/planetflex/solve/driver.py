@@ -394,9 +394,10 @@ def coast_contact_warning(ds: xr.Dataset) -> str:
     if "slice_deflection" in ds and "slice_stiffness" in ds:
         # the largest drive-flank gap of an in-window slice, and the slices that open
         d = np.where(ds.slice_stiffness.values > 0, ds.slice_deflection.values, 0.0)
-        late = None
-        if "time" in ds.dims and float(ds.attrs.get("settle_time", 0.0)) > 0:
-            late = ds.time.values >= float(ds.attrs["settle_time"])
+        from planetflex.results.metrics import settled_window
+
+        window = settled_window(ds)
+        late = ds.time.values >= window[0] if window is not None else None
         gaps = []
         for m, name in enumerate(("sun-planet", "ring-planet")):
             dm = d[:, :, m]
@@ -407,14 +408,14 @@ def coast_contact_warning(ds: xr.Dataset) -> str:
                       f"slices {opened[0] + 1}-{opened[-1] + 1}") if opened.size else ""
                 txt = f"{name} {1e6 * gap:.2f} um" + (f" ({sl} of {dm.shape[-1]})"
                                                        if sl else "")
-                if late is not None and late.any():
+                if late is not None:
                     txt += f", {1e6 * max(0.0, -float(dm[late].min())):.2f} um after it"
                 gaps.append(txt)
         if gaps:
             where = "; largest gap " + "; ".join(gaps)
-            if late is not None and late.any():
-                where = (f"; largest gap, and after the start-up (t >= "
-                         f"{float(ds.attrs['settle_time']):g} s): " + "; ".join(gaps))
+            if window is not None:
+                where = (f"; largest gap, and after the start-up (t >= {window[0]:g} s): "
+                         + "; ".join(gaps))
     return (f"the drive flanks separated by more than the backlash (sun-planet {jb[0]} um, "
             f"ring-planet {jb[1]} um; set gears.*.tooth_thickness_allowance for the real "
             f"one) at {n} samples{where}: the coast flanks would touch, which is not modelled "

@@ -180,7 +180,6 @@ class EngagedSet:
                 R2[r] = (PhiE * ce) @ PhiE.T if prop.diagonal else PhiE @ ce @ PhiE.T
         self.R2 = R2
         self.PhiE = PhiE
-        self.PhiET = PhiE.T
         self.PhiEn = -PhiE
 
     def _allocate(self, nE: int) -> None:

@@ -101,13 +101,8 @@ class _Outcome:
 def _window(ds: xr.Dataset, spec: WindowSpec) -> tuple[float, float] | None:
     if spec == "steady":
         return metrics.steady_window(ds)
-    if spec == "settled":
-        # after the start-up the run summary skips too (solver.settle_time)
-        settle = float(ds.attrs.get("settle_time", 0.0))
-        if metrics.sample_dim(ds) != "time" or settle <= 0:
-            return None
-        t = np.asarray(ds["time"].values, dtype=float)
-        return (settle, float(t[-1])) if t[-1] >= settle else None
+    if spec == "settled":              # after the start-up the run summary skips too
+        return metrics.settled_window(ds)
     return spec
 
 
