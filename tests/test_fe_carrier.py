@@ -102,3 +102,18 @@ def test_cutoff_that_keeps_no_modes_is_an_input_error(model) -> None:  # noqa: A
     bad = load_config(None, dict(COARSE, **{"fe.cutoff_hz": 20.0, "fe.residual_vectors": 0}))
     with pytest.raises(InputError, match="fe.cutoff_hz = 20.0: keeps no fixed-interface mode"):
         condense(model, bad)
+
+
+def test_build_stages_are_logged(cfg, model, caplog) -> None:  # noqa: ANN001
+    """The command line shows the build stage beside its spinner: a build logs its
+    reduction (with the DOF count of the full model), a cache hit logs nothing."""
+    import logging
+
+    condensed_part(cfg, "carrier")                               # cached by now (or built)
+    caplog.clear()
+    with caplog.at_level(logging.INFO, logger="planetflex.fe"):
+        condensed_part(cfg, "carrier")
+        assert not caplog.records
+        condensed_part(cfg, "carrier", use_cache=False, model=model)
+    msgs = [r.getMessage() for r in caplog.records]
+    assert msgs == [f"carrier: Craig-Bampton reduction of {model.K.shape[0]} DOFs"]

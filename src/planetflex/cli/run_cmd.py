@@ -112,19 +112,36 @@ def _plots(ds: Any, out: Path) -> list[Path]:
 
 
 def build_with_status(cfg: Any, model: str | None, quiet: bool) -> Any:
-    """Build the model variant, with a spinner while the flexible parts are built (the first
-    RFCDM run meshes and condenses the ring and carrier: minutes; later runs read the cache)."""
-    from rich.console import Console
+    """Build the model variant, with a spinner, the build stage and the elapsed time while
+    the flexible parts are built (the first RFCDM run meshes and condenses the ring and
+    carrier: minutes; later runs read the cache)."""
+    import logging
+
+    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
     from planetflex.solve.driver import build_model
 
     name = model or cfg.solver.model
     if quiet or name != "rfcdm":
         return build_model(cfg, name)
-    con = Console(stderr=True)
-    with con.status("building the model (first RFCDM run: meshing and condensing the ring "
-                    "and carrier, cached for later runs)..."):
-        return build_model(cfg, name)
+    with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
+                  transient=True) as bar:
+        task = bar.add_task("building the model (the first RFCDM run meshes and condenses "
+                            "the ring and carrier, cached for later runs)")
+
+        class _Stage(logging.Handler):
+            def emit(self, record: logging.LogRecord) -> None:
+                bar.update(task, description=f"building the model: {record.getMessage()}")
+
+        fe_log = logging.getLogger("planetflex.fe")
+        handler, level = _Stage(), fe_log.level
+        fe_log.addHandler(handler)
+        fe_log.setLevel(logging.INFO)
+        try:
+            return build_model(cfg, name)
+        finally:
+            fe_log.removeHandler(handler)
+            fe_log.setLevel(level)
 
 
 def register(app: typer.Typer) -> None:

@@ -9,6 +9,7 @@ cache (:mod:`planetflex.fe.cache`); a second build with the same inputs loads it
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -20,6 +21,9 @@ from planetflex.config import Config
 from planetflex.fe import cache
 from planetflex.fe.craig_bampton import CraigBampton, craig_bampton
 from planetflex.fe.model import FEModel, Part, cache_payload, carrier_model, ring_model
+
+#: stage messages of the part builds (the command line shows them beside its spinner)
+log = logging.getLogger("planetflex.fe")
 
 FloatArray = NDArray[np.float64]
 
@@ -115,8 +119,10 @@ def condensed_part(cfg: Config, part: Part, phi1: float | None = None,
             return _from(*hit)
     t0 = time.perf_counter()
     if model is None:
+        log.info("%s: meshing (gmsh) and assembling (scikit-fem)", part)
         model = full_model(cfg, part, phi1)
     t_model = time.perf_counter() - t0
+    log.info("%s: Craig-Bampton reduction of %d DOFs", part, int(model.K.shape[0]))
     cp, _ = condense(model, cfg)
     cp.meta["model_s"] = t_model
     if use_cache:
