@@ -101,6 +101,7 @@ def test_summary_skips_the_start_up() -> None:
     assert s["peak_tooth_load_settled_ring_planet"] == float(tooth[late].max())
     assert s["peak_tooth_load_ring_planet"] == float(tooth.max())
     assert "settle_time" in s["load_sharing_basis"]
+    assert s["face_load_factor_ring_planet"] >= 1.0             # peak / mean line load
     ds.attrs["settle_time"] = 1.0                         # longer than the run: all samples
     s = summary(ds)
     assert abs(s["load_sharing_max"] - np.nanmax(kg)) < 1e-12

@@ -212,6 +212,24 @@ def test_khbeta_linear_load_at_slice_centres(nk):
     np.testing.assert_allclose(k.values, 2.0 - 1.0 / nk, rtol=1e-13)
 
 
+def test_mean_face_load_factor_sees_through_a_moving_contact_patch():
+    """A load patch of two slices sweeping the face (a helical contact line) is uniform on
+    average: KHbeta of the mean line load is 1 while every instantaneous KHbeta is Nk/2; a
+    steady linear 0 -> 2w distribution stays 2 (as the instantaneous factor)."""
+    nk = 10
+    d = make_dataset(n=5 * nk, slices=nk)
+    sf = np.zeros(d["slice_force"].shape)                 # (time, planet, mesh, slot, slice)
+    for i in range(sf.shape[0]):
+        k = (2 * i) % nk
+        sf[i, ..., 0, k:k + 2] = 1e4
+    moving = d.assign(slice_force=(d["slice_force"].dims, sf))
+    np.testing.assert_allclose(M.khbeta(moving).values, nk / 2, rtol=1e-13)
+    np.testing.assert_allclose(M.mean_face_load_factor(moving).values, 1.0, rtol=1e-13)
+    steady = _slices(make_dataset(n=3, slices=11), np.linspace(0.0, 2.0, 11) * 1e4)
+    np.testing.assert_allclose(M.mean_face_load_factor(steady).values, 2.0, rtol=1e-13)
+    assert M.mean_face_load_factor(steady).dims == ("planet", "mesh")
+
+
 def test_slice_widths():
     # equal slices of a 0.5 m face: 0.5 / Nk each
     np.testing.assert_allclose(M.slice_widths(make_dataset(n=2, slices=8)["slice_z"].values),

@@ -61,6 +61,13 @@ def summary(ds: Any) -> dict[str, Any]:
         early = kg[loaded & ~settled]
         if early.size:
             startup_max = float(np.nanmax([startup_max, np.nanmax(early)]))
+    if "slice_force" in ds:
+        # KHbeta of the mean line load (ISO 6336-1), worst planet, over the settled samples
+        from planetflex.results.metrics import mean_face_load_factor
+
+        fl = mean_face_load_factor(ds, window)
+        for m in ("sun_planet", "ring_planet"):
+            out[f"face_load_factor_{m}"] = float(fl.sel(mesh=m).max())
     out["load_sharing_max"] = float(np.nanmax([out["load_sharing_max_sun_planet"],
                                                out["load_sharing_max_ring_planet"]]))
     out["load_sharing_basis"] = basis

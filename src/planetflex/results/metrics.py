@@ -313,6 +313,23 @@ def khbeta(ds: xr.Dataset) -> xr.DataArray:
     return out.rename("khbeta")
 
 
+def mean_face_load_factor(ds: xr.Dataset, window: Window = None) -> xr.DataArray:
+    """Face load factor of the mean line load, per planet and mesh: KHbeta (ISO 6336-1,
+    :func:`face_load_factor`) of the slice forces averaged over the samples of ``window``.
+
+    The instantaneous :func:`khbeta` of a helical mesh also holds the moving contact pattern
+    (pairs entering and leaving across the face); averaged over many mesh cycles only the
+    face-width distribution of the load remains (misalignment, twist, tilt), which is what
+    the ISO factor describes."""
+    w = select_window(ds, window)
+    sf = w["slice_force"].mean(sample_dim(w))
+    z = w["slice_z"].values if "slice_z" in w.coords else np.arange(sf.sizes["slice"])
+    out = xr.apply_ufunc(face_load_factor, sf, kwargs={"widths": slice_widths(z)},
+                         input_core_dims=[["slot", "slice"]])
+    out.attrs = {"units": "1", "long_name": "face load factor KHbeta of the mean line load"}
+    return out.rename("khbeta_mean_load")
+
+
 def _qs_theta(qs: xr.Dataset) -> FloatArray:
     return np.asarray(qs["theta_c"].values if "theta_c" in qs else qs["angle"].values, dtype=float)
 
