@@ -353,6 +353,7 @@ def test_summary_figures(ds):
     assert s["rms_ueq_ring_hole1"] == pytest.approx(0.5e-5, rel=1e-12)
     assert s["kgamma_ring_max"] == pytest.approx(1.1, abs=0.1 * (2 * math.pi / 50) ** 2)
     assert s["khbeta_ring_max"] == pytest.approx(1.0, rel=1e-14)
+    assert s["face_load_factor_ring"] == pytest.approx(1.0, rel=1e-14)   # uniform slices
     # peak tooth load: slot 1 carries 2/3 of the peak mesh load 6e5 (1 + 0.1 ...)
     assert s["peak_tooth_load_ring"] == pytest.approx(2 / 3 * s["peak_mesh_load_ring"], rel=1e-14)
     assert s["separation_events"] == 0.0

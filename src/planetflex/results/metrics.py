@@ -511,7 +511,7 @@ def steady_window(ds: xr.Dataset, rel_tol: float = 1e-3, before: float | None = 
 
 def summary(ds: xr.Dataset, window: Window = None) -> dict[str, float]:
     """Per-run figures for study tables: max and mean K_gamma (both meshes), peak tooth and
-    mesh loads, max KHbeta, RMS u_eq (Eq. 37) of the sun, planet 1, ring tooth 1, ring hole 1
+    mesh loads, max KHbeta (instantaneous) and KHbeta of the mean line load (worst planet), RMS u_eq (Eq. 37) of the sun, planet 1, ring tooth 1, ring hole 1
     and the largest over ring teeth and holes, TE peak-to-peak, separation-event count.
     Missing variables give NaN."""
     w = select_window(ds, window)
@@ -533,6 +533,9 @@ def summary(ds: xr.Dataset, window: Window = None) -> dict[str, float]:
                                          if "tooth_load" in w else nan)
         out[f"khbeta_{tag}_max"] = (float(khbeta(w.sel(mesh=[mesh])).max())
                                     if "slice_force" in w else nan)
+        out[f"face_load_factor_{tag}"] = (
+            float(mean_face_load_factor(w.sel(mesh=[mesh])).max()) if "slice_force" in w
+            else nan)
     r = rms_vibration(w)
     out["rms_ueq_sun"] = float(r["sun_rms"]) if "sun_rms" in r else nan
     out["rms_ueq_planet1"] = float(r["planet_rms"][0]) if "planet_rms" in r else nan

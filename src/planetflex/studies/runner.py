@@ -238,7 +238,7 @@ def summary_dataset(results: Sequence[CaseResult]) -> xr.Dataset:
         "message": ("case", [r.message for r in results]),
         "seconds": ("case", np.array([r.seconds for r in results], float), {"units": "s"}),
     })
-    units = {"kgamma": "1", "khbeta": "1", "peak": "N", "rms": "m", "te": "rad",
+    units = {"kgamma": "1", "khbeta": "1", "face_load": "1", "peak": "N", "rms": "m", "te": "rad",
              "window": "s or rad", "separation": "1"}
     for k in keys:
         ds[k].attrs["units"] = next((u for p, u in units.items() if k.startswith(p)), "")
