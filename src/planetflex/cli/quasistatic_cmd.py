@@ -46,9 +46,7 @@ def register(app: typer.Typer) -> None:
             task = bar.add_task("quasi-static", total=cfg.solver.quasistatic_angles)
             ds = run_quasistatic(cfg, model, system=system, progress=lambda p: bar.update(
                 task, completed=p["done"]))
-        data = summary(ds)
-        for m in ("sun_planet", "ring_planet"):
-            data[f"mesh_load_mean_{m}"] = float(ds.mesh_load.sel(mesh=m).mean())
+        data = summary(ds)                       # quasi-static: over every angle
         data["mesh_load_mean"] = {m: data[f"mesh_load_mean_{m}"]
                                   for m in ("sun_planet", "ring_planet")}
         if out is not None:

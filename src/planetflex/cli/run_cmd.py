@@ -45,7 +45,7 @@ def summary(ds: Any) -> dict[str, Any]:
     for m in ("sun_planet", "ring_planet"):
         tooth = ds.tooth_load.sel(mesh=m).values
         out[f"peak_tooth_load_{m}"] = float(tooth.max())
-        if settle > 0 and not settled.all():
+        if window is not None:
             out[f"peak_tooth_load_settled_{m}"] = float(tooth[settled].max())
         load = ds.mesh_load.sel(mesh=m).values
         out[f"mesh_load_mean_{m}"] = float(load[settled].mean()) if load.size else float("nan")
