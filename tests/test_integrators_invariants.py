@@ -212,7 +212,7 @@ def test_bad_settings_are_one_line_errors() -> None:
         PIM(pb, IntegratorSettings(constant_part="modal"))
     with pytest.raises(InputError) as info:
         load_config(None, {"solver": {"pim_hold": "cubic"}})
-    assert str(info.value).startswith("solver.pim_hold = cubic: must be one of")
+    assert str(info.value).startswith("solver.pim_hold = 'cubic': must be one of")
     with pytest.raises(InputError, match="solver.residual_limit"):
         load_config(None, {"solver": {"residual_limit": 0.0}})
     s = IntegratorSettings.from_config(load_config(None, {"solver": {"pim_hold": "linear",

@@ -54,13 +54,14 @@ def test_component_branch_calls_the_fe_report(monkeypatch: pytest.MonkeyPatch,
                                               capsys: pytest.CaptureFixture[str]) -> None:
     calls = []
 
-    def component_modes(cfg, component, count):  # noqa: ANN001, ANN202
+    def component_modes(cfg, component, count, model=None):  # noqa: ANN001, ANN202
         calls.append((component, count))
         return {"fe_hz": [62.3, 62.3], "cms_hz": [62.31, 62.31],
                 "difference_percent": [0.016, 0.016], "boundary_conditions": "holes fixed"}
 
     fake = types.ModuleType("planetflex.fe.report")
     fake.component_modes = component_modes  # type: ignore[attr-defined]
+    fake.FullModel = lambda cfg, part, phi1=None, model=None: None  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "planetflex.fe.report", fake)
     out = _json(capsys, ["modes", "--component", "ring", "--count", "2", "--json"])
     assert calls == [("ring", 2)]

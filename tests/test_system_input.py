@@ -15,8 +15,8 @@ ANISO = {"kx": 2.2e9, "ky": 2.0e9, "kz": 2.4e9, "ktx": 2.5e9, "kty": 2.5e9}
 @pytest.mark.parametrize(("overrides", "message"), [
     ({"bearings.planet.kx": -1.0}, "bearings.planet.kx = -1.0: must be >= 0"),
     ({"bearings.ring_hole.ktz": -5.0}, "bearings.ring_hole.ktz = -5.0: must be >= 0"),
-    ({"rigid.carrier.mass": -5.0}, "rigid.carrier.mass = -5.0: must be > 0"),
-    ({"rigid.ring.mass": 0.0}, "rigid.ring.mass = 0.0: must be > 0"),
+    ({"rigid.carrier.mass": -5.0}, "rigid.carrier.mass = -5.0: must be >= 0.01"),
+    ({"rigid.ring.mass": 0.0}, "rigid.ring.mass = 0.0: must be >= 0.01"),
     ({"inertias.generator": -1.0}, "inertias.generator = -1.0: must be >= 0"),
     ({"gears.planets": 1}, "gears.planets = 1: must be >= 2"),
     ({"shaft.sun_node": 11}, "shaft.sun_node = 11: is outside the shaft"),
@@ -54,4 +54,4 @@ def test_cli_reports_a_bad_key_with_exit_code_2(tmp_path, capsys) -> None:  # no
     p.write_text("[bearings.planet]\nkx = -3.0\n")
     assert main(["modes", str(p), "--model", "lpm"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == "planetflex: error: bearings.planet.kx = -3.0: must be >= 0.0"
+    assert err == "planetflex: error: bearings.planet.kx = -3.0: must be >= 0"

@@ -74,7 +74,7 @@ def test_bad_tables_are_one_line_errors() -> None:
     with pytest.raises(InputError, match=r"tooth_errors.sun = '3 entries': must have one "
                                          r"entry per tooth \(gears.sun.teeth = 32\)"):
         load_config(overrides={"tooth_errors.sun": [1e-5] * 3})
-    with pytest.raises(InputError, match=r"tooth_errors.ring\[4\] = nan: must be finite"):
+    with pytest.raises(InputError, match=r"tooth_errors.ring\[4\] = nan: must be a finite number"):
         load_config(overrides={"tooth_errors.ring": [0.0] * 4 + [float("nan")] + [0.0] * 88})
     with pytest.raises(InputError, match=r"tooth_errors.planet_ring_flank = '2 lists'"):
         load_config(overrides={"tooth_errors.planet_ring_flank": [[0.0] * 29] * 2})

@@ -30,6 +30,16 @@ class DesignError(InputError):
     """A gear design that cannot work (assembly condition, contact ratio < 1, ...)."""
 
 
+class OutputError(PlanetflexError):
+    """An output that cannot be written: an unwritable or locked ``--out``, a full disk.
+
+    Exit code 2, like bad input: the user changes ``--out`` or frees space. The message says
+    which file and whether its previous version is intact.
+    """
+
+    exit_code = 2
+
+
 class SimulationError(PlanetflexError):
     """A simulation that cannot go on: names the step, the time and the cause."""
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import math
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -12,14 +14,64 @@ import numpy as np
 import typer
 
 from planetflex.config import Config, load_config
+from planetflex.errors import InputError
 
 ConfigArg = typer.Argument(None, help="input TOML file (default: the embedded paper stage)",
                            show_default=False)
 
 
-def get_config(path: Path | None, overrides: dict[str, Any] | None = None) -> Config:
-    """Load and validate the configuration (InputError propagates to ``main``)."""
-    return load_config(path, overrides)
+def get_config(path: Path | None, overrides: dict[str, Any] | None = None,
+               options: dict[str, tuple[str, Any]] | None = None,
+               drop: tuple[str, ...] = ()) -> Config:
+    """Load and validate the configuration (InputError propagates to ``main``).
+
+    ``options``: command-line options validated as the input file is, ``{"--duration":
+    ("solver.duration", 0.6)}`` (``None`` values are skipped); an error in one of them names
+    the option. ``drop``: dotted keys of the file that an option replaces (``--revolutions``
+    replaces the file's ``solver.duration``).
+    """
+    over = dict(overrides or {})
+    flags: dict[str, tuple[str, Any]] = {}
+    for flag, (key, value) in (options or {}).items():
+        if value is not None:
+            over[key] = value
+            flags[key] = (flag, value)
+    try:
+        return load_config(path, over or None, drop=drop)
+    except InputError as exc:
+        if exc.key in flags:
+            flag, value = flags[exc.key]
+            raise InputError(flag, value, f"{exc.rule} ({exc.key})") from None
+        raise
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr."""
+    typer.echo(f"warning: {message}", err=True)
+
+
+@contextmanager
+def output_folder(path: Path | None) -> Iterator[None]:
+    """Create and test-write the output folder ``path`` and hold its lock for the block
+    (:func:`planetflex.atomic.prepare_output`); nothing when ``path`` is None."""
+    if path is None:
+        yield
+        return
+    from planetflex.atomic import prepare_output
+
+    with prepare_output(path, warn=warn):
+        yield
+
+
+def writable_file(path: Path, option: str) -> None:
+    """OutputError (one line, exit 2) unless a file can be written at ``path`` (its folder is
+    created and test-written; the file itself is written atomically later)."""
+    from planetflex.atomic import check_writable
+    from planetflex.errors import OutputError
+
+    if path.is_dir():
+        raise OutputError(f"{option} {path}: is a folder, not a file name")
+    check_writable(path.parent if str(path.parent) else Path("."), option)
 
 
 def _plain(x: Any) -> Any:

@@ -67,6 +67,9 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Derived ISO 21771 geometry of the sun-planet and ring-planet meshes."""
         cfg = get_config(config)
+        from planetflex.solve.preflight import refuse_lumped
+
+        refuse_lumped(cfg, "geometry")
         geo = stage_geometry(cfg.gears)
         data = geometry_dict(geo)
         if as_json:

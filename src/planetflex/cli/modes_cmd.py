@@ -8,7 +8,7 @@ from typing import Any
 
 import typer
 
-from planetflex.cli.common import ConfigArg, get_config, print_json
+from planetflex.cli.common import ConfigArg, get_config, output_folder, print_json
 from planetflex.errors import InputError, PlanetflexError
 
 
@@ -19,7 +19,14 @@ def _component(cfg: Any, component: str, count: int, json_out: bool,
     except ImportError as exc:
         raise PlanetflexError("--component: the flexible-component report "
                               f"(planetflex.fe.report) is not available ({exc})") from None
-    rep = component_modes(cfg, component, count)  # type: ignore[arg-type]
+    from planetflex.cli.run_cmd import with_fe_status
+    from planetflex.fe.report import FullModel
+
+    full = FullModel(cfg, component)  # type: ignore[arg-type]
+    title = (f"{component}: condensed and full FE modes (the first call meshes the part and "
+             "solves the full model, minutes; cached for later calls)")
+    rep = with_fe_status(lambda: component_modes(cfg, component, count,  # type: ignore[arg-type]
+                                                 model=full), title, json_out)
     out: dict[str, Any] = {"component": component, "fe_hz": rep["fe_hz"],
                            "cms_hz": rep["cms_hz"],
                            "difference_percent": rep.get("difference_percent"),
@@ -31,7 +38,8 @@ def _component(cfg: Any, component: str, count: int, json_out: bool,
         if component == "carrier":
             from planetflex.fe.report import pin_deflection
 
-            written.append(str(write_pin_deflection(pin_deflection(cfg),
+            pins = with_fe_status(lambda: pin_deflection(cfg, model=full), title, json_out)
+            written.append(str(write_pin_deflection(pins,
                                                     Path(plot) / "carrier_pin_deflection.png")))
         out["plots"] = written
     if json_out:
@@ -74,55 +82,64 @@ def register(app: typer.Typer) -> None:
         if component is not None:
             if component not in ("ring", "carrier"):
                 raise InputError("--component", component, "must be ring or carrier")
-            _component(get_config(config), component, count, json_out, plot)
+            cfg = get_config(config)
+            with output_folder(plot):
+                _component(cfg, component, count, json_out, plot)
             return
         cfg = get_config(config)
-        from planetflex.solve.classify import classify
-        from planetflex.solve.modal import modal_analysis
+        with output_folder(plot):
+            _modes(cfg, model, angle, count, json_out, plot)
 
-        if cfg.lumped is not None:
-            if model is not None:
-                raise InputError("--model", model, "the input is an explicit lumped model "
-                                 "([lumped]); it has no tooth geometry: omit --model")
-            from planetflex.system.lumped import lumped_system
-            system = lumped_system(cfg)
-            name = "lumped"
-        else:
-            name = model if model is not None else cfg.solver.model
-            if name not in ("lpm", "rm", "rfcdm"):
-                raise InputError("--model", name, "must be lpm, rm or rfcdm")
-            from planetflex.solve.driver import build_model
-            system = build_model(cfg, name)
-        res = modal_analysis(system, angle)
-        classes = classify(system, res)
-        m = min(count, res.count)
-        freqs = [float(f) for f in res.frequencies_hz[:m]]
-        kinds = [c.kind for c in classes[:m]]
-        mult = [c.multiplicity for c in classes[:m]]
-        written: list[Path] = []
-        if plot is not None:
-            from planetflex.plots.modes_plots import write_mode_pictures
-            written = write_mode_pictures(system, res, plot, m, classes)
-        if json_out:
-            print_json({"model": name, "theta_c": angle, "dofs": system.n,
-                        "active_slices": res.active_slices, "rigid_modes": res.rigid_modes,
-                        "frequencies_hz": freqs, "mode_types": kinds, "multiplicities": mult,
-                        "plots": [str(p) for p in written]})
-            return
-        from rich.console import Console
-        from rich.table import Table
 
-        title = (f"{name}: natural frequencies at theta_c = {angle:.6g} rad "
-                 f"({system.n} DOFs, {res.rigid_modes} rigid mode(s)"
-                 + (f", {res.active_slices} active mesh slices" if system.mesh else "") + ")")
-        t = Table(title=title)
-        t.add_column("mode", justify="right")
-        t.add_column("frequency [Hz]", justify="right")
-        t.add_column("type")
-        t.add_column("multiplicity", justify="right")
-        for i in range(m):
-            t.add_row(str(i + 1), f"{freqs[i]:.3f}", kinds[i], str(mult[i]))
-        con = Console()
-        con.print(t)
-        if written:
-            con.print(f"wrote {len(written)} mode pictures to {plot}")
+def _modes(cfg: Any, model: str | None, angle: float, count: int, json_out: bool,
+           plot: Path | None) -> None:
+    """``modes`` of the assembled system once the input and output folder are checked."""
+    from planetflex.solve.classify import classify
+    from planetflex.solve.modal import modal_analysis
+
+    if cfg.lumped is not None:
+        if model is not None:
+            raise InputError("--model", model, "the input is an explicit lumped model "
+                             "([lumped]); it has no tooth geometry: omit --model")
+        from planetflex.system.lumped import lumped_system
+        system = lumped_system(cfg)
+        name = "lumped"
+    else:
+        name = model if model is not None else cfg.solver.model
+        if name not in ("lpm", "rm", "rfcdm"):
+            raise InputError("--model", name, "must be lpm, rm or rfcdm")
+        from planetflex.solve.driver import build_model
+        system = build_model(cfg, name)
+    res = modal_analysis(system, angle)
+    classes = classify(system, res)
+    m = min(count, res.count)
+    freqs = [float(f) for f in res.frequencies_hz[:m]]
+    kinds = [c.kind for c in classes[:m]]
+    mult = [c.multiplicity for c in classes[:m]]
+    written: list[Path] = []
+    if plot is not None:
+        from planetflex.plots.modes_plots import write_mode_pictures
+        written = write_mode_pictures(system, res, plot, m, classes)
+    if json_out:
+        print_json({"model": name, "theta_c": angle, "dofs": system.n,
+                    "active_slices": res.active_slices, "rigid_modes": res.rigid_modes,
+                    "frequencies_hz": freqs, "mode_types": kinds, "multiplicities": mult,
+                    "plots": [str(p) for p in written]})
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    title = (f"{name}: natural frequencies at theta_c = {angle:.6g} rad "
+             f"({system.n} DOFs, {res.rigid_modes} rigid mode(s)"
+             + (f", {res.active_slices} active mesh slices" if system.mesh else "") + ")")
+    t = Table(title=title)
+    t.add_column("mode", justify="right")
+    t.add_column("frequency [Hz]", justify="right")
+    t.add_column("type")
+    t.add_column("multiplicity", justify="right")
+    for i in range(m):
+        t.add_row(str(i + 1), f"{freqs[i]:.3f}", kinds[i], str(mult[i]))
+    con = Console()
+    con.print(t)
+    if written:
+        con.print(f"wrote {len(written)} mode pictures to {plot}")

@@ -12,7 +12,7 @@ from typing import Any
 
 import typer
 
-from planetflex.cli.common import print_json
+from planetflex.cli.common import output_folder, print_json
 
 
 def _resolve(path: Path) -> Path:
@@ -61,31 +61,38 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Figures of saved runs overlaid (paper Figs. 20-36: RFCDM against RM) and their
         summaries side by side."""
-        from planetflex.cli.run_cmd import summary
-        from planetflex.errors import InputError
-        from planetflex.plots.run_plots import plot_all
-        from planetflex.results import metrics
-        from planetflex.results.io import read_dataset
-
         paths = [_resolve(p) for p in results]
-        datasets = [read_dataset(p) for p in paths]
-        dims = {metrics.sample_dim(ds) for ds in datasets}
-        if len(dims) > 1:
-            raise InputError("RESULTS", " ".join(str(p) for p in paths),
-                             "mixes time-domain runs and quasi-static sweeps; plot them "
-                             "separately")
-        n_planets = min(int(ds.sizes.get("planet", 1)) for ds in datasets)
-        if not 1 <= planet <= n_planets:
-            raise InputError("--planet", planet, f"must be between 1 and {n_planets}")
-        labels = _labels(paths, datasets, label)
-        runs = dict(zip(labels, datasets, strict=True))
-        figures = plot_all(runs, out, planet=planet)
-        data: dict[str, Any] = {lab: summary(ds) for lab, ds in runs.items()}
-        if as_json:
-            print_json({"runs": data, "plots": [str(p) for p in figures]})
-            return
-        _table(data)
-        typer.echo(f"wrote {len(figures)} plots in {out}")
+        with output_folder(out):
+            _plot(paths, label, out, planet, as_json)
+
+
+def _plot(paths: list[Path], label: list[str] | None, out: Path, planet: int,
+          as_json: bool) -> None:
+    """``plot`` once the results exist and the output folder is checked."""
+    from planetflex.cli.run_cmd import summary
+    from planetflex.errors import InputError
+    from planetflex.plots.run_plots import plot_all
+    from planetflex.results import metrics
+    from planetflex.results.io import read_dataset
+
+    datasets = [read_dataset(p) for p in paths]
+    dims = {metrics.sample_dim(ds) for ds in datasets}
+    if len(dims) > 1:
+        raise InputError("RESULTS", " ".join(str(p) for p in paths),
+                         "mixes time-domain runs and quasi-static sweeps; plot them "
+                         "separately")
+    n_planets = min(int(ds.sizes.get("planet", 1)) for ds in datasets)
+    if not 1 <= planet <= n_planets:
+        raise InputError("--planet", planet, f"must be between 1 and {n_planets}")
+    labels = _labels(paths, datasets, label)
+    runs = dict(zip(labels, datasets, strict=True))
+    figures = plot_all(runs, out, planet=planet)
+    data: dict[str, Any] = {lab: summary(ds) for lab, ds in runs.items()}
+    if as_json:
+        print_json({"runs": data, "plots": [str(p) for p in figures]})
+        return
+    _table(data)
+    typer.echo(f"wrote {len(figures)} plots in {out}")
 
 
 def _table(data: dict[str, dict[str, Any]]) -> None:

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
 
-from planetflex.cli.common import ConfigArg, get_config, print_json
+from planetflex.cli.common import ConfigArg, get_config, output_folder, print_json
 
 
 def register(app: typer.Typer) -> None:
@@ -24,40 +25,44 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Static equilibrium at carrier angles over a revolution: tooth and mesh loads,
         load sharing (Eq. 36), stiffness-decomposition loads (Eq. 35)."""
-        from rich.progress import Progress
+        from planetflex.solve.preflight import model_name, refuse_lumped
 
-        from planetflex.cli.run_cmd import _plots, build_with_status, print_summary, summary
-        from planetflex.errors import InputError
-        from planetflex.results.io import write_dataset
-        from planetflex.solve.driver import run_quasistatic
+        cfg = get_config(config, options={
+            "--model": ("solver.model", model), "--angles": ("solver.quasistatic_angles", angles),
+            "--span": ("solver.quasistatic_span", span)})
+        refuse_lumped(cfg, "quasistatic")
+        model_name(cfg, model)
+        with output_folder(out):
+            _quasistatic(cfg, out, as_json)
 
-        if angles is not None and angles < 1:
-            raise InputError("--angles", angles, "must be >= 1")
-        over: dict[str, object] = {}
-        if angles:
-            over["solver.quasistatic_angles"] = angles
-        if span is not None:
-            if span not in ("revolution", "mesh"):
-                raise InputError("--span", span, "must be revolution or mesh")
-            over["solver.quasistatic_span"] = span
-        cfg = get_config(config, over or None)
-        system = build_with_status(cfg, model, as_json)
-        with Progress(disable=as_json, transient=True) as bar:
-            task = bar.add_task("quasi-static", total=cfg.solver.quasistatic_angles)
-            ds = run_quasistatic(cfg, model, system=system, progress=lambda p: bar.update(
-                task, completed=p["done"]))
-        data = summary(ds)                       # quasi-static: over every angle
-        data["mesh_load_mean"] = {m: data[f"mesh_load_mean_{m}"]
-                                  for m in ("sun_planet", "ring_planet")}
-        if out is not None:
-            data["results"] = str(write_dataset(ds, out / "results.nc"))
-            data["plots"] = [str(p) for p in _plots(ds, out)]
-        if as_json:
-            print_json(data)
-            return
-        data.pop("mesh_load_mean")
-        data.pop("plots", None)
-        warning = data.pop("warnings", [])
-        print_summary(data, f"quasi-static - {cfg.title}")
-        for line in warning:
-            typer.echo(f"warning: {line}", err=True)
+
+def _quasistatic(cfg: Any, out: Path | None, as_json: bool) -> None:
+    """``quasistatic`` once its input and output folder are checked."""
+    from rich.progress import Progress
+
+    from planetflex.cli.run_cmd import _plots, build_with_status, print_summary, summary
+    from planetflex.results.io import write_dataset
+    from planetflex.solve.driver import run_quasistatic
+    from planetflex.solve.preflight import preflight
+
+    report = build_with_status(cfg, None, as_json, build=lambda: preflight(
+        cfg, "quasistatic", build_fe=True))
+    with Progress(disable=as_json, transient=True) as bar:
+        task = bar.add_task("quasi-static", total=cfg.solver.quasistatic_angles)
+        ds = run_quasistatic(cfg, system=report.system, progress=lambda p: bar.update(
+            task, completed=p["done"]))
+    data = summary(ds)                       # quasi-static: over every angle
+    data["mesh_load_mean"] = {m: data[f"mesh_load_mean_{m}"]
+                              for m in ("sun_planet", "ring_planet")}
+    if out is not None:
+        data["results"] = str(write_dataset(ds, out / "results.nc"))
+        data["plots"] = [str(p) for p in _plots(ds, out)]
+    if as_json:
+        print_json(data)
+        return
+    data.pop("mesh_load_mean")
+    data.pop("plots", None)
+    warning = data.pop("warnings", [])
+    print_summary(data, f"quasi-static - {cfg.title}")
+    for line in warning:
+        typer.echo(f"warning: {line}", err=True)

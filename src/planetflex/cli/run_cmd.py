@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import typer
 
-from planetflex.cli.common import ConfigArg, get_config, print_json
+from planetflex.cli.common import ConfigArg, get_config, output_folder, print_json
 
 #: K_gamma in the summary: samples whose mean mesh load is at least this share of its peak
 LOADED = 0.05
@@ -118,37 +119,75 @@ def _plots(ds: Any, out: Path) -> list[Path]:
     return paths
 
 
-def build_with_status(cfg: Any, model: str | None, quiet: bool) -> Any:
-    """Build the model variant, with a spinner, the build stage and the elapsed time while
-    the flexible parts are built (the first RFCDM run meshes and condenses the ring and
-    carrier: minutes; later runs read the cache)."""
+def build_with_status(cfg: Any, model: str | None, quiet: bool,
+                      build: Callable[[], Any] | None = None) -> Any:
+    """Build the model variant (or call ``build``), with a spinner, the build stage and the
+    elapsed time while the flexible parts are built (the first RFCDM run meshes and
+    condenses the ring and carrier: minutes; later runs read the cache)."""
+    from planetflex.solve.driver import build_model
+
+    name = model or cfg.solver.model
+    work = build if build is not None else (lambda: build_model(cfg, name))
+    if quiet or name != "rfcdm":
+        return work()
+    return with_fe_status(work, "building the model (the first RFCDM run meshes and "
+                                "condenses the ring and carrier, cached for later runs)")
+
+
+def with_fe_status(work: Callable[[], Any], title: str, quiet: bool = False) -> Any:
+    """Call ``work`` under a spinner that shows the FE stage it is in (the messages of the
+    ``planetflex.fe`` logger) and the elapsed time; FE warnings (a corrupted cache entry
+    rebuilt) are printed above it."""
     import logging
 
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-    from planetflex.solve.driver import build_model
-
-    name = model or cfg.solver.model
-    if quiet or name != "rfcdm":
-        return build_model(cfg, name)
+    if quiet:
+        return work()
+    head = title.split(" (")[0]
     with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
                   transient=True) as bar:
-        task = bar.add_task("building the model (the first RFCDM run meshes and condenses "
-                            "the ring and carrier, cached for later runs)")
+        task = bar.add_task(title)
 
         class _Stage(logging.Handler):
             def emit(self, record: logging.LogRecord) -> None:
-                bar.update(task, description=f"building the model: {record.getMessage()}")
+                if record.levelno >= logging.WARNING:
+                    bar.console.print(f"warning: {record.getMessage()}", markup=False)
+                    return
+                bar.update(task, description=f"{head}: {record.getMessage()}")
 
         fe_log = logging.getLogger("planetflex.fe")
         handler, level = _Stage(), fe_log.level
         fe_log.addHandler(handler)
         fe_log.setLevel(logging.INFO)
         try:
-            return build_model(cfg, name)
+            return work()
         finally:
             fe_log.removeHandler(handler)
             fe_log.setLevel(level)
+
+
+def run_options(duration: float | None, revolutions: float | None, model: str | None,
+                profile: str | None, integrator: str | None
+                ) -> tuple[dict[str, tuple[str, Any]], tuple[str, ...]]:
+    """The command-line options of ``run`` as configuration keys (validated as the input
+    file is) and the file keys they replace; refuses ``--duration`` with ``--revolutions``."""
+    from planetflex.errors import InputError
+
+    if duration is not None and revolutions is not None:
+        raise InputError("--duration", duration, "give --duration or --revolutions, not both "
+                         "(--revolutions would override --duration)")
+    options: dict[str, tuple[str, Any]] = {
+        "--model": ("solver.model", model), "--profile": ("loads.profile", profile),
+        "--integrator": ("solver.integrator", integrator),
+        "--duration": ("solver.duration", duration),
+        "--revolutions": ("solver.revolutions", revolutions)}
+    drop: tuple[str, ...] = ()
+    if duration is not None:
+        drop = ("solver.revolutions",)        # --duration replaces the file's revolutions
+    if revolutions is not None:
+        drop = ("solver.duration",)
+    return options, drop
 
 
 def register(app: typer.Typer) -> None:
@@ -157,7 +196,7 @@ def register(app: typer.Typer) -> None:
     @app.command("run")
     def run(
         config: Path | None = ConfigArg,
-        model: str | None = typer.Option(None, "--model", help="rfcdm | rm | lpm"),
+        model: str | None = typer.Option(None, "--model", help="rfcdm | rm"),
         profile: str | None = typer.Option(None, "--profile",
                                            help="constant | dip | drop | custom"),
         duration: float | None = typer.Option(None, "--duration", help="simulated time [s]"),
@@ -168,52 +207,58 @@ def register(app: typer.Typer) -> None:
         no_plots: bool = typer.Option(False, "--no-plots", help="skip the PNG figures"),
         as_json: bool = typer.Option(False, "--json", help="summary as one JSON object"),
     ) -> None:
-        """Time-domain dynamics from rest under the input torque profile (paper Eq. 34)."""
-        from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+        """Time-domain dynamics under the input torque profile (paper Eq. 34)."""
+        from planetflex.solve.preflight import model_name, refuse_lumped
 
-        from planetflex.errors import InputError
-        from planetflex.results.io import write_dataset
-        from planetflex.solve.driver import run_dynamics
-        from planetflex.solve.integrator import IntegrationInterrupted
+        options, drop = run_options(duration, revolutions, model, profile, integrator)
+        cfg = get_config(config, options=options, drop=drop)
+        refuse_lumped(cfg, "run")
+        model_name(cfg, model)
+        with output_folder(out):
+            _run(cfg, out, no_plots, as_json)
 
-        if duration is not None and duration <= 0:
-            raise InputError("--duration", duration, "must be > 0")
-        if revolutions is not None and revolutions <= 0:
-            raise InputError("--revolutions", revolutions, "must be > 0")
-        cfg = get_config(config)
-        system = build_with_status(cfg, model, as_json)
-        with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
-                      TextColumn("{task.percentage:>5.1f}%"),
-                      TextColumn("{task.fields[info]}"), TimeRemainingColumn(),
-                      disable=as_json, transient=False) as bar:
-            task = bar.add_task("dynamics", total=1.0, info="")
 
-            def progress(p: dict[str, float]) -> None:
-                info = (f"t = {p['t']:.4f} s  theta_c = {p['theta_c']:.4f} rad "
-                        f"({p['theta_c'] / (2 * math.pi):.3f} rev)  "
-                        f"{p['steps_per_second']:.0f} steps/s")
-                bar.update(task, completed=p["fraction"], info=info)
+def _run(cfg: Any, out: Path, no_plots: bool, as_json: bool) -> None:
+    """``run`` once its input and output folder are checked."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-            try:
-                ds = run_dynamics(cfg, model, profile=profile, duration=duration,
-                                  revolutions=revolutions, integrator=integrator, out_dir=out,
-                                  progress=progress, system=system)
-            except IntegrationInterrupted as exc:        # Ctrl-C: say where the samples are
-                bar.stop()
-                typer.echo(f"planetflex: {exc}", err=True)
-                raise typer.Exit(exc.exit_code) from None
-            bar.update(task, completed=1.0)
-        path = write_dataset(ds, out / "results.nc")
-        pngs = [] if no_plots else _plots(ds, out)
-        data = summary(ds)
-        data["results"] = str(path)
-        data["plots"] = [str(p) for p in pngs]
-        if as_json:
-            print_json(data)
-            return
-        plots = data.pop("plots")
-        warning = data.pop("warnings", [])
-        print_summary(data, f"run - {cfg.title}")
-        for line in warning:
-            typer.echo(f"warning: {line}", err=True)
-        typer.echo(f"wrote {path} and {len(plots)} plots in {out}")
+    from planetflex.results.io import write_dataset
+    from planetflex.solve.driver import run_dynamics
+    from planetflex.solve.integrator import IntegrationInterrupted
+    from planetflex.solve.preflight import preflight
+
+    report = build_with_status(cfg, None, as_json, build=lambda: preflight(
+        cfg, "run", build_fe=True, start_integrator=False))
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                  TextColumn("{task.percentage:>5.1f}%"),
+                  TextColumn("{task.fields[info]}"), TimeRemainingColumn(),
+                  disable=as_json, transient=False) as bar:
+        task = bar.add_task("dynamics", total=1.0, info="")
+
+        def progress(p: dict[str, float]) -> None:
+            info = (f"t = {p['t']:.4f} s  theta_c = {p['theta_c']:.4f} rad "
+                    f"({p['theta_c'] / (2 * math.pi):.3f} rev)  "
+                    f"{p['steps_per_second']:.0f} steps/s")
+            bar.update(task, completed=p["fraction"], info=info)
+
+        try:
+            ds = run_dynamics(cfg, out_dir=out, progress=progress, system=report.system)
+        except IntegrationInterrupted as exc:        # Ctrl-C: say where the samples are
+            bar.stop()
+            typer.echo(f"planetflex: {exc}", err=True)
+            raise typer.Exit(exc.exit_code) from None
+        bar.update(task, completed=1.0)
+    path = write_dataset(ds, out / "results.nc")
+    pngs = [] if no_plots else _plots(ds, out)
+    data = summary(ds)
+    data["results"] = str(path)
+    data["plots"] = [str(p) for p in pngs]
+    if as_json:
+        print_json(data)
+        return
+    plots = data.pop("plots")
+    warning = data.pop("warnings", [])
+    print_summary(data, f"run - {cfg.title}")
+    for line in warning:
+        typer.echo(f"warning: {line}", err=True)
+    typer.echo(f"wrote {path} and {len(plots)} plots in {out}")

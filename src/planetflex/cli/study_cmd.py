@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import typer
 
-from planetflex.cli.common import ConfigArg, get_config, print_json
+from planetflex.cli.common import ConfigArg, get_config, output_folder, print_json
 from planetflex.errors import InputError, PlanetflexError
 
 if TYPE_CHECKING:
@@ -90,7 +90,6 @@ def register(app: typer.Typer) -> None:
         """Run study cases in parallel and tabulate K_gamma, peak tooth loads and RMS
         vibration (Eqs. 36, 37) per case; files in OUT/<case>/ and OUT/summary.*"""
         from planetflex.studies.cases import select_cases
-        from planetflex.studies.runner import run_study, summary_rows
 
         if workers < 1:
             raise InputError("--workers", workers, "must be >= 1")
@@ -98,53 +97,68 @@ def register(app: typer.Typer) -> None:
         chosen = select_cases(cases)
         base = get_config(config)
         fn = analysis_function(analysis)
+        from planetflex.solve.preflight import model_name, refuse_lumped
+
+        refuse_lumped(base, "study")
+        model_name(base, None)
         backend: Backend = "serial" if workers == 1 else "process"
         address: str | None = None
         if scheduler:
             backend = "dask"
             if scheduler.strip().lower() != "local":
                 address = scheduler.strip()
-        res = run_study(fn, chosen, base, out, backend=backend, workers=workers,
-                        scheduler=address, window=win, progress=not as_json)
-        plots: list[str] = []
-        if not no_plots:
-            from planetflex.plots.study_plots import plot_study
+        with output_folder(out):
+            _study(fn, chosen, base, out, backend, workers, address, win, analysis,
+                   no_plots, as_json)
 
-            plots = [str(p) for p in plot_study(res.summary, out)]
-        if as_json:
-            print_json({"out": str(res.out), "analysis": analysis, "backend": backend,
-                        "cases": summary_rows(res.results),
-                        "files": [str(f) for f in res.files], "plots": plots,
-                        "failed": [r.case for r in res.failed]})
-        else:
-            from rich.console import Console
-            from rich.table import Table
 
-            t = Table(title=f"study ({analysis}, {backend}) - {base.title}")
-            t.caption = ("max Kg: max K_gamma of the ring-planet meshes (Eq. 36); peak: peak "
-                         "ring-planet tooth load; RMS u_eq (Eq. 37) of the sun, planet 1, ring "
-                         "tooth 1, ring hole 1")
-            for col in ("case", "status", "max Kg", "peak kN", "sun um", "pl.1 um",
-                        "tooth1 um", "hole1 um", "s"):
-                t.add_column(col, justify="left" if col in ("case", "status") else "right")
-            for r in res.results:
-                m = r.metrics
-                nan = float("nan")
-                t.add_row(r.case, "ok" if r.status == "completed" else r.status,
-                          _fmt(m.get("kgamma_ring_max", nan), 1, ".4f"),
-                          _fmt(m.get("peak_tooth_load_ring", nan), 1e-3, ".1f"),
-                          _fmt(m.get("rms_ueq_sun", nan), 1e6),
-                          _fmt(m.get("rms_ueq_planet1", nan), 1e6),
-                          _fmt(m.get("rms_ueq_ring_tooth1", nan), 1e6),
-                          _fmt(m.get("rms_ueq_ring_hole1", nan), 1e6),
-                          _fmt(r.seconds, 1, ".1f"))
-            con = Console()
-            con.print(t)
-            for r in res.failed:
-                con.print(f"[red]{r.case} failed:[/red] {r.message}")
-            con.print(f"results in {res.out}/<case>/results.nc; summary: "
-                      + ", ".join(str(f) for f in res.files))
-        if res.failed:
-            names = ", ".join(r.case for r in res.failed)
-            raise StudyFailed(f"{len(res.failed)} of {len(res.results)} cases failed ({names}); "
-                              f"see {res.out}/summary.csv and {res.out}/<case>/error.txt")
+def _study(fn: Any, chosen: Any, base: Any, out: Path, backend: Backend, workers: int,
+           address: str | None, win: WindowSpec, analysis: str, no_plots: bool,
+           as_json: bool) -> None:
+    """``study`` once the input and output folder are checked."""
+    from planetflex.studies.runner import run_study, summary_rows
+
+    res = run_study(fn, chosen, base, out, backend=backend, workers=workers,
+                    scheduler=address, window=win, progress=not as_json)
+    plots: list[str] = []
+    if not no_plots:
+        from planetflex.plots.study_plots import plot_study
+
+        plots = [str(p) for p in plot_study(res.summary, out)]
+    if as_json:
+        print_json({"out": str(res.out), "analysis": analysis, "backend": backend,
+                    "cases": summary_rows(res.results),
+                    "files": [str(f) for f in res.files], "plots": plots,
+                    "failed": [r.case for r in res.failed]})
+    else:
+        from rich.console import Console
+        from rich.table import Table
+
+        t = Table(title=f"study ({analysis}, {backend}) - {base.title}")
+        t.caption = ("max Kg: max K_gamma of the ring-planet meshes (Eq. 36); peak: peak "
+                     "ring-planet tooth load; RMS u_eq (Eq. 37) of the sun, planet 1, ring "
+                     "tooth 1, ring hole 1")
+        for col in ("case", "status", "max Kg", "peak kN", "sun um", "pl.1 um",
+                    "tooth1 um", "hole1 um", "s"):
+            t.add_column(col, justify="left" if col in ("case", "status") else "right")
+        for r in res.results:
+            m = r.metrics
+            nan = float("nan")
+            t.add_row(r.case, "ok" if r.status == "completed" else r.status,
+                      _fmt(m.get("kgamma_ring_max", nan), 1, ".4f"),
+                      _fmt(m.get("peak_tooth_load_ring", nan), 1e-3, ".1f"),
+                      _fmt(m.get("rms_ueq_sun", nan), 1e6),
+                      _fmt(m.get("rms_ueq_planet1", nan), 1e6),
+                      _fmt(m.get("rms_ueq_ring_tooth1", nan), 1e6),
+                      _fmt(m.get("rms_ueq_ring_hole1", nan), 1e6),
+                      _fmt(r.seconds, 1, ".1f"))
+        con = Console()
+        con.print(t)
+        for r in res.failed:
+            con.print(f"[red]{r.case} failed:[/red] {r.message}")
+        con.print(f"results in {res.out}/<case>/results.nc; summary: "
+                  + ", ".join(str(f) for f in res.files))
+    if res.failed:
+        names = ", ".join(r.case for r in res.failed)
+        raise StudyFailed(f"{len(res.failed)} of {len(res.results)} cases failed ({names}); "
+                          f"see {res.out}/summary.csv and {res.out}/<case>/error.txt")

@@ -7,7 +7,7 @@ from typing import Any
 
 import typer
 
-from planetflex.cli.common import ConfigArg, get_config, print_json
+from planetflex.cli.common import ConfigArg, get_config, print_json, writable_file
 from planetflex.errors import InputError
 
 _MESHES = {"sun-planet": "sun_planet", "ring-planet": "ring_planet"}
@@ -65,6 +65,11 @@ def register(app: typer.Typer) -> None:
         if plot is not None and plot.suffix.lower() not in (".png", ".pdf", ".svg"):
             raise InputError("--plot", str(plot), "must end in .png, .pdf or .svg")
         cfg = get_config(config)
+        from planetflex.solve.preflight import refuse_lumped
+
+        refuse_lumped(cfg, "tvms")
+        if plot is not None:
+            writable_file(plot, "--plot")
         from planetflex.gears.geometry import stage_geometry
         from planetflex.gears.tvms import mesh_stiffness_report
 

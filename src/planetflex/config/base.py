@@ -1,23 +1,53 @@
 """Strict, frozen pydantic base model and the translation of validation errors.
 
-Every input model derives from :class:`Strict`: unknown keys are errors, values are
-immutable after validation, and a validation failure becomes one
-:class:`planetflex.errors.InputError` line ``key = value: rule``.
+Every input model derives from :class:`Strict`: unknown keys are errors, types are strict
+(``"5"`` is not the integer 5, ``5.0`` is not an integer, ``true`` is not a number; an integer
+is accepted for a float), every float is finite, values are immutable after validation, and a
+validation failure becomes one :class:`planetflex.errors.InputError` line
+``key = value: rule``.
+
+Bounds shared by many keys (docs/input.md lists every key's range): far beyond any real
+planetary stage, so that a unit slip (mm for m) or a typing error stops at the input instead of
+reaching the numerics as an overflow, a singular matrix or an allocation of petabytes.
 """
 
 from __future__ import annotations
 
+import math
+import re
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
+from pydantic.fields import FieldInfo
 
 from planetflex.errors import InputError
+
+#: any length, radius or axial position [m]
+MAX_LENGTH = 20.0
+#: any spring (bearing, support, mesh) [N/m or N*m/rad]; the stiffest rolling bearings are
+#: about 1e10-1e11, a gear mesh about 1e10 per 0.1 m of face
+MAX_STIFFNESS = 1e13
+#: any mass [kg] (the reference carrier: 5.5 t)
+MAX_MASS = 1e7
+#: any moment of inertia [kg*m^2] (a 15 MW rotor referred to the carrier: about 3e8)
+MAX_INERTIA = 1e10
+#: any frequency [Hz]
+MAX_FREQUENCY = 1e5
+#: any torque [N*m] (the reference stage: 4e6; the largest wind-turbine gearboxes: about 2e7)
+MAX_TORQUE = 1e9
+#: any simulated time [s] (a 600 s wind history is a long run)
+MAX_TIME = 1e5
+#: entries of a list given per tooth, per hole or per shaft node
+MAX_ENTRIES = 1000
+#: entries of a tabulated history (profile_time, load tables)
+MAX_TABLE = 200_000
 
 
 class Strict(BaseModel):
     """Base of all input models: extra keys forbidden, frozen, validated defaults."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True, strict=True,
+                              allow_inf_nan=False)
 
     @model_validator(mode="before")
     @classmethod
@@ -29,7 +59,9 @@ class Strict(BaseModel):
         for name, info in cls.model_fields.items():
             default = info.default
             if isinstance(default, BaseModel) and isinstance(merged.get(name), dict):
-                base = default.model_dump(mode="python", exclude_none=True)
+                # only what the default instance sets: the merged table then marks as set
+                # exactly the keys the user or the default's constructor gave
+                base = default.model_dump(mode="python", exclude_none=True, exclude_unset=True)
                 merged[name] = _deep_merge(base, merged[name])
         return merged
 
@@ -53,6 +85,9 @@ _RULES = {
     "int_from_float": "must be an integer",
     "int_parsing": "must be an integer",
     "float_type": "must be a number",
+    "int_type_str": "must be an integer, not a string (write it without quotes)",
+    "float_type_str": "must be a number, not a string (write it without quotes)",
+    "bool_type_str": "must be true or false, not a string (write it without quotes)",
     "float_parsing": "must be a number",
     "bool_type": "must be true or false",
     "bool_parsing": "must be true or false",
@@ -63,7 +98,10 @@ _RULES = {
     "too_short": "must have at least {min_length} entries",
     "too_long": "must have at most {max_length} entries",
     "list_type": "must be a list",
-    "finite_number": "must be a finite number",
+    "finite_number": "must be a finite number (nan and inf are not accepted)",
+    "model_type": "must be a table ([section] or {{key = value}})",
+    "model_attributes_type": "must be a table ([section] or {{key = value}})",
+    "string_too_long": "must have at most {max_length} characters",
 }
 
 
@@ -82,9 +120,12 @@ def fail(key: str, value: object, rule: str) -> ValueError:
 def _rule(err: dict[str, Any]) -> str:
     kind = err.get("type", "")
     ctx = err.get("ctx") or {}
+    if kind in ("int_type", "float_type", "bool_type") and isinstance(err.get("input"), str):
+        kind += "_str"
     if kind in _RULES:
         try:
-            text = _RULES[kind].format(**ctx)
+            text = _RULES[kind].format(**{k: _number(v) if isinstance(v, float) else v
+                                          for k, v in ctx.items()})
         except (KeyError, IndexError):
             text = err.get("msg", kind)
         return text
@@ -116,9 +157,27 @@ def _key(loc: tuple[Any, ...], prefix: str) -> str:
     return ".".join(parts) if parts else "<input>"
 
 
+#: a union member's tag in an error location (``literal['tvms']``, ``list[float]``, ``int``)
+_TAG = re.compile(r"^([a-z-]+\[.*\]|float|int|str|bool|none)$")
+_MISMATCH = ("literal_error", "int_type", "float_type", "bool_type", "string_type",
+             "list_type", "model_type", "model_attributes_type", "dict_type")
+
+
+def _pick(errors: list[Any]) -> Any:
+    """The error to report: of a union's members, the one whose type matched the input
+    (``[1e10, -2.0]`` for ``'tvms' | list[float]`` reports the list entry, not the literal)."""
+    for err in errors:
+        tagged = any(isinstance(x, str) and _TAG.match(x) for x in err.get("loc", ()))
+        if not (tagged and err.get("type") in _MISMATCH):
+            return err
+    return errors[0]
+
+
 def input_error_from(exc: ValidationError, prefix: str = "") -> InputError:
     """The first error of a pydantic ValidationError as a one-line InputError."""
-    err = exc.errors()[0]
+    err = dict(_pick(exc.errors()))
+    err["loc"] = tuple(x for x in err.get("loc", ())
+                       if not (isinstance(x, str) and _TAG.match(x)))
     msg = str(err.get("msg", ""))
     if _MARK in msg:
         _, sub, val, rule = msg.split(_MARK, 3)
@@ -128,8 +187,47 @@ def input_error_from(exc: ValidationError, prefix: str = "") -> InputError:
     value = err.get("input")
     if isinstance(value, dict):
         value = "{...}"
+    elif isinstance(value, str):
+        value = _Raw(repr(value))            # quoted: '5' is the string the file holds
+    elif isinstance(value, list) and len(value) > 8:
+        value = _Raw(f"[{len(value)} entries]")
     rule = _rule(dict(err))
     return InputError(key, value, rule)
+
+
+def _number(x: float) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def field_range(info: FieldInfo) -> str:
+    """The accepted range of a key as text (``0 < x <= 0.1``), from its Field constraints;
+    empty when the key has none. ``planetflex init`` writes it beside every key and
+    docs/input.md tabulates it."""
+    lo = hi = ""
+    length = ""
+    for m in info.metadata:
+        for attr, op in (("gt", "<"), ("ge", "<=")):
+            v = getattr(m, attr, None)
+            if v is not None:
+                lo = f"{_number(v)} {op} "
+        for attr, op in (("lt", "<"), ("le", "<=")):
+            v = getattr(m, attr, None)
+            if v is not None:
+                hi = f" {op} {_number(v)}"
+        if getattr(m, "max_length", None) is not None:
+            mn = getattr(m, "min_length", None)
+            length = f"{mn if mn is not None else 0} to {m.max_length} entries"
+        elif getattr(m, "min_length", None) is not None:
+            length = f"at least {m.min_length} entries"
+    text = f"{lo}x{hi}" if (lo or hi) else ""
+    return ", ".join(t for t in (text, length) if t)
+
+
+def finite_in(key: str, values: list[float], lo: float, hi: float, what: str = "") -> None:
+    """Raise :func:`fail` for the first entry of ``values`` outside [lo, hi] (or not finite)."""
+    for i, v in enumerate(values):
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise fail(f"{key}[{i}]", v, f"must be between {lo:g} and {hi:g}{what}")
 
 
 def validate(model: type[Strict], data: dict[str, Any], prefix: str = "") -> Any:

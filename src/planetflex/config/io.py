@@ -19,30 +19,120 @@ from planetflex.errors import InputError
 
 
 def load_config(path: str | os.PathLike[str] | None = None,
-                overrides: dict[str, Any] | None = None) -> Config:
+                overrides: dict[str, Any] | None = None, drop: tuple[str, ...] = ()
+                ) -> Config:
     """Validated configuration from a TOML file (or the embedded default when ``None``).
 
-    ``overrides`` maps dotted keys (``"solver.dt"``) to values applied before validation.
+    ``overrides`` maps dotted keys (``"solver.dt"``) to values applied before validation;
+    ``drop`` lists dotted keys of the file removed first (a command-line option replaces
+    them).
     """
     data: dict[str, Any] = {}
     if path is not None:
-        p = Path(path)
-        if not p.is_file():
-            raise InputError("CONFIG", str(p), "file not found")
-        try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError("CONFIG", str(p), f"not valid TOML ({exc})") from None
-        except UnicodeDecodeError:
-            raise InputError("CONFIG", str(p), "not a UTF-8 text file") from None
+        data = read_toml(Path(path))
+    for key in drop:
+        node: Any = data
+        parts = key.split(".")
+        for part in parts[:-1]:
+            node = node.get(part, {}) if isinstance(node, dict) else {}
+        if isinstance(node, dict):
+            node.pop(parts[-1], None)
     for key, value in (overrides or {}).items():
         node = data
         parts = key.split(".")
         for part in parts[:-1]:
-            node = node.setdefault(part, {})
+            nxt = node.setdefault(part, {})
+            if not isinstance(nxt, dict):       # the file has a value where a table goes
+                raise InputError(".".join(parts[:parts.index(part) + 1]), nxt,
+                                 "must be a table")
+            node = nxt
         node[parts[-1]] = value
     cfg: Config = validate(Config, data)
     return cfg
+
+
+#: largest input file [bytes] (a 200 000-entry torque history is about 4 MB)
+MAX_FILE_BYTES = 16 * 2 ** 20
+#: deepest nesting of tables and arrays (the input format needs 4: fe.ring.step.masters)
+MAX_DEPTH = 16
+
+_BOMS = ((b"\xff\xfe\x00\x00", "UTF-32"), (b"\x00\x00\xfe\xff", "UTF-32"),
+         (b"\xff\xfe", "UTF-16"), (b"\xfe\xff", "UTF-16"))
+
+
+def read_toml(p: Path) -> dict[str, Any]:
+    """The TOML document of an input file: size and nesting depth checked before parsing
+    (a 5000-deep nesting would exhaust the parser's recursion), a UTF-8 byte-order mark
+    skipped, other encodings named."""
+    if not p.is_file():
+        raise InputError("CONFIG", str(p), "file not found" if not p.exists()
+                         else "not a file")
+    try:
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise InputError("CONFIG", str(p), f"is {size} bytes; an input file may have at "
+                             f"most {MAX_FILE_BYTES} (tables that long belong in fewer keys)")
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise InputError("CONFIG", str(p), f"cannot be read ({exc.strerror})") from None
+    for bom, name in _BOMS:
+        if raw.startswith(bom):
+            raise InputError("CONFIG", str(p), f"is {name} text (byte-order mark); save it as "
+                             "UTF-8")
+    try:
+        text = raw.decode("utf-8-sig")             # a UTF-8 byte-order mark is skipped
+    except UnicodeDecodeError as exc:
+        raise InputError("CONFIG", str(p), f"not a UTF-8 text file (byte {exc.start})") from None
+    depth, line = nesting_depth(text)
+    if depth > MAX_DEPTH:
+        raise InputError("CONFIG", str(p), f"nests tables or arrays {depth} deep at line "
+                         f"{line}; the input format needs at most {MAX_DEPTH}")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError("CONFIG", str(p), f"not valid TOML ({exc})") from None
+    except RecursionError:                       # pragma: no cover - nesting_depth catches it
+        raise InputError("CONFIG", str(p), "nests too deep to parse") from None
+
+
+def nesting_depth(text: str) -> tuple[int, int]:
+    """Deepest nesting of inline arrays/tables and dotted table headers in TOML ``text``, and
+    the line where it occurs (strings and comments skipped; an over-estimate for malformed
+    input, which the parser refuses anyway)."""
+    depth = deepest = 0
+    line = where = 1
+    i, n = 0, len(text)
+    quote = ""
+    while i < n:
+        c = text[i]
+        if c == "\n":
+            line += 1
+            if len(quote) == 1:                 # a one-line string cannot span lines
+                quote = ""
+        if quote:
+            if text.startswith(quote, i):
+                i += len(quote)
+                quote = ""
+                continue
+            if c == "\\" and quote[0] == '"':
+                i += 2
+                continue
+        elif c == "#":
+            j = text.find("\n", i)
+            i = n if j < 0 else j
+            continue
+        elif c in "\"'":
+            quote = c * 3 if text.startswith(c * 3, i) else c
+            i += len(quote)
+            continue
+        elif c in "[{":
+            depth += 1
+            if depth > deepest:
+                deepest, where = depth, line
+        elif c in "]}":
+            depth = max(depth - 1, 0)
+        i += 1
+    return deepest, where
 
 
 def config_to_dict(cfg: BaseModel) -> dict[str, Any]:

@@ -6,11 +6,11 @@ from a speed-torque law, by default T_L = T0*zs/(zs+zr)*(ws/ws_r)^2.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from planetflex.config.base import Strict, fail
+from planetflex.config.base import MAX_TABLE, MAX_TIME, MAX_TORQUE, Strict, fail
 
 ProfileName = Literal["constant", "dip", "drop", "custom"]
 
@@ -18,22 +18,27 @@ ProfileName = Literal["constant", "dip", "drop", "custom"]
 class Loads(Strict):
     """Torque on the carrier and load law on the sun."""
 
-    rated_torque: float = Field(4.0e6, gt=0, description="rated input torque T0 [N*m]")
-    rated_carrier_speed: float = Field(1.3, gt=0, description=(
+    rated_torque: float = Field(4.0e6, gt=0, le=MAX_TORQUE,
+                                description="rated input torque T0 [N*m]")
+    rated_carrier_speed: float = Field(1.3, gt=0, le=1000.0, description=(
         "rated carrier speed [rad/s]; the sun's rated speed is (1 + zr/zs) times it"))
     profile: ProfileName = Field("constant", description=(
         "input torque profile: constant (1*T0), dip (1 -> 0.25 -> 1*T0), "
         "drop (1 -> 0.01*T0), or custom (profile_time / profile_torque)"))
-    profile_time: list[float] = Field(default_factory=list, description=(
-        "custom profile breakpoints [s], strictly increasing"))
-    profile_torque: list[float] = Field(default_factory=list, description=(
-        "custom profile torque at the breakpoints, in units of T0"))
+    profile_time: list[Annotated[float, Field(ge=0.0, le=MAX_TIME)]] = Field(
+        default_factory=list, max_length=MAX_TABLE, description=(
+            "custom profile breakpoints [s], strictly increasing"))
+    profile_torque: list[Annotated[float, Field(ge=-10.0, le=10.0)]] = Field(
+        default_factory=list, max_length=MAX_TABLE, description=(
+            "custom profile torque at the breakpoints, in units of T0"))
     load_law: Literal["quadratic", "table"] = Field("quadratic", description=(
         "load torque on the sun: quadratic generator law or the speed/torque table"))
-    load_speed: list[float] = Field(default_factory=list, description=(
-        "table sun speeds [rad/s], strictly increasing"))
-    load_torque: list[float] = Field(default_factory=list, description=(
-        "table load torques on the sun [N*m]"))
+    load_speed: list[Annotated[float, Field(ge=0.0, le=1e4)]] = Field(
+        default_factory=list, max_length=MAX_TABLE, description=(
+            "table sun speeds [rad/s], strictly increasing"))
+    load_torque: list[Annotated[float, Field(ge=-MAX_TORQUE, le=MAX_TORQUE)]] = Field(
+        default_factory=list, max_length=MAX_TABLE, description=(
+            "table load torques on the sun [N*m]"))
 
     @model_validator(mode="after")
     def _tables(self) -> Loads:

@@ -14,39 +14,46 @@ of the planet centres).
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from planetflex.config.base import Strict, fail
+from planetflex.config.base import (
+    MAX_INERTIA,
+    MAX_LENGTH,
+    MAX_MASS,
+    MAX_STIFFNESS,
+    Strict,
+    fail,
+)
 
 
 class LumpedMember(Strict):
     """One member (sun, ring, carrier or planet) of a lumped model and its support."""
 
-    mass: float = Field(..., gt=0, allow_inf_nan=False, description="mass [kg]")
-    inertia: float | None = Field(None, gt=0, allow_inf_nan=False,
+    mass: float = Field(..., gt=0, le=MAX_MASS, description="mass [kg]")
+    inertia: float | None = Field(None, gt=0, le=MAX_INERTIA,
                                   description="polar moment of inertia Jz [kg*m^2]")
-    inertia_r2: float | None = Field(None, gt=0, allow_inf_nan=False, description=(
+    inertia_r2: float | None = Field(None, gt=0, le=MAX_MASS, description=(
         "Jz / r^2 [kg] (r: base radius; carrier: radius of the planet centres)"))
-    tilt_inertia: float | None = Field(None, gt=0, allow_inf_nan=False, description=(
+    tilt_inertia: float | None = Field(None, gt=0, le=MAX_INERTIA, description=(
         "diametral moment of inertia Jx = Jy [kg*m^2] (3D models; default Jz / 2)"))
-    base_radius: float | None = Field(None, gt=0, allow_inf_nan=False,
+    base_radius: float | None = Field(None, gt=0, le=MAX_LENGTH,
                                       description="base radius [m] (sun, ring, planet)")
-    radius: float | None = Field(None, gt=0, allow_inf_nan=False,
+    radius: float | None = Field(None, gt=0, le=MAX_LENGTH,
                                  description="carrier only: radius of the planet centres [m]")
-    tip_radius: float | None = Field(None, gt=0, allow_inf_nan=False, description=(
+    tip_radius: float | None = Field(None, gt=0, le=MAX_LENGTH, description=(
         "planet only: outer radius for the collision check (default: base radius)"))
-    kx: float = Field(0.0, ge=0, allow_inf_nan=False, description=(
+    kx: float = Field(0.0, ge=0, le=MAX_STIFFNESS, description=(
         "support stiffness x [N/m] (planet: radial, to its carrier pin)"))
-    ky: float = Field(0.0, ge=0, allow_inf_nan=False, description=(
+    ky: float = Field(0.0, ge=0, le=MAX_STIFFNESS, description=(
         "support stiffness y [N/m] (planet: tangential, to its carrier pin)"))
-    kz: float = Field(0.0, ge=0, allow_inf_nan=False, description="axial stiffness [N/m] (3D)")
-    ktx: float = Field(0.0, ge=0, allow_inf_nan=False, description="tilt stiffness [N*m/rad]")
-    kty: float = Field(0.0, ge=0, allow_inf_nan=False, description="tilt stiffness [N*m/rad]")
-    ktz: float | None = Field(None, ge=0, allow_inf_nan=False,
+    kz: float = Field(0.0, ge=0, le=MAX_STIFFNESS, description="axial stiffness [N/m] (3D)")
+    ktx: float = Field(0.0, ge=0, le=MAX_STIFFNESS, description="tilt stiffness [N*m/rad]")
+    kty: float = Field(0.0, ge=0, le=MAX_STIFFNESS, description="tilt stiffness [N*m/rad]")
+    ktz: float | None = Field(None, ge=0, le=MAX_STIFFNESS,
                               description="torsional stiffness [N*m/rad]")
-    ku: float | None = Field(None, ge=0, allow_inf_nan=False, description=(
+    ku: float | None = Field(None, ge=0, le=MAX_STIFFNESS, description=(
         "torsional stiffness on u = r theta [N/m] (Lin & Parker's k_u; ktz = ku r^2)"))
 
     @model_validator(mode="after")
@@ -99,25 +106,27 @@ class LumpedMember(Strict):
 class Lumped(Strict):
     """A lumped-parameter planetary stage entered directly (no tooth geometry)."""
 
-    source: str = Field("", description="publication and table the data come from")
+    source: str = Field("", max_length=1000,
+                        description="publication and table the data come from")
     model: Literal["planar", "3d"] = Field("planar", description=(
         "planar: x, y and rotation per member (Lin & Parker 1999); 3d: 6 DOFs per member"))
     planets: int = Field(..., ge=2, le=24, description="number of planets")
-    planet_angles_deg: list[float] | None = Field(None, description=(
+    planet_angles_deg: list[Annotated[float, Field(ge=0.0, lt=360.0)]] | None = Field(
+        None, max_length=24, description=(
         "planet angles [deg], counter-clockwise from +X; equally spaced when omitted"))
-    pressure_angle_sun_deg: float = Field(..., gt=0, lt=60, allow_inf_nan=False,
+    pressure_angle_sun_deg: float = Field(..., gt=0, lt=60,
                                           description="sun-planet operating pressure angle")
-    pressure_angle_ring_deg: float = Field(..., gt=0, lt=60, allow_inf_nan=False,
+    pressure_angle_ring_deg: float = Field(..., gt=0, lt=60,
                                            description="ring-planet operating pressure angle")
-    base_helix_angle_deg: float = Field(0.0, ge=0, lt=45, allow_inf_nan=False,
+    base_helix_angle_deg: float = Field(0.0, ge=0, lt=45,
                                         description="base helix angle beta_b [deg] (3D)")
     planet_hand: Literal["right", "left"] = Field("left", description="planet helix hand")
-    face_width: float = Field(0.0, ge=0, allow_inf_nan=False, description=(
+    face_width: float = Field(0.0, ge=0, le=5.0, description=(
         "3D: axial length [m] of the contact line over which each mesh stiffness is spread "
         "uniformly (0: one point spring at mid face, as in planar models)"))
-    mesh_stiffness_sun: float = Field(..., gt=0, allow_inf_nan=False,
+    mesh_stiffness_sun: float = Field(..., gt=0, le=MAX_STIFFNESS,
                                       description="sun-planet mesh stiffness [N/m]")
-    mesh_stiffness_ring: float = Field(..., gt=0, allow_inf_nan=False,
+    mesh_stiffness_ring: float = Field(..., gt=0, le=MAX_STIFFNESS,
                                        description="ring-planet mesh stiffness [N/m]")
     sun: LumpedMember
     ring: LumpedMember

@@ -7,6 +7,8 @@ Sections: ``gears``, ``bearings``, ``shaft``, ``inertias``, ``damping``, ``pin_e
 
 from __future__ import annotations
 
+import math
+
 from pydantic import Field, model_validator
 
 from planetflex.config.base import Strict, fail
@@ -14,7 +16,7 @@ from planetflex.config.fe import Flexible
 from planetflex.config.gears import Gears
 from planetflex.config.loads import Loads
 from planetflex.config.lumped import Lumped
-from planetflex.config.solver import Solver
+from planetflex.config.solver import MAX_STEPS, Solver, step_count_error
 from planetflex.config.system import (
     Bearings,
     Damping,
@@ -29,8 +31,8 @@ from planetflex.config.system import (
 class Config(Strict):
     """A planetary stage and the analyses to run on it."""
 
-    title: str = Field("Tan et al. (2023) 5-planet wind-turbine stage",
-                       description="free text shown in reports")
+    title: str = Field("Tan et al. (2023) 5-planet wind-turbine stage", max_length=200,
+                       description="free text shown in reports (one line)")
     gears: Gears = Gears()
     bearings: Bearings = Bearings()
     shaft: Shaft = Shaft()
@@ -46,6 +48,12 @@ class Config(Strict):
 
     @model_validator(mode="after")
     def _cross(self) -> Config:
+        sv = self.solver
+        if sv.revolutions is not None:
+            simulated = 2.0 * math.pi * sv.revolutions / self.loads.rated_carrier_speed
+            if not simulated / sv.dt <= MAX_STEPS:
+                raise fail("solver.dt", sv.dt, step_count_error(
+                    sv.dt, simulated, "solver.revolutions at loads.rated_carrier_speed"))
         n = self.gears.planets
         for name in ("radial", "tangential"):
             v = getattr(self.pin_errors, name)

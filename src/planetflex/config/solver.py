@@ -6,7 +6,19 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from planetflex.config.base import Strict, fail
+from planetflex.config.base import MAX_TIME, Strict, fail
+
+#: a run of more steps than this is refused (a 600 s wind history at 3e-5 s is 2e7 steps)
+MAX_STEPS = 1e9
+#: the smallest time step [s]
+MIN_DT = 1e-9
+
+
+def step_count_error(dt: float, simulated: float, what: str) -> str:
+    """The rule text for a run of ``simulated`` seconds at ``dt`` that exceeds MAX_STEPS."""
+    return (f"gives {simulated / dt:.3g} steps for {simulated:.6g} s of simulated time "
+            f"({what}); a run may have at most {MAX_STEPS:.0e} (raise solver.dt or shorten the "
+            "run)")
 
 
 class Solver(Strict):
@@ -15,12 +27,19 @@ class Solver(Strict):
     model: Literal["rfcdm", "rm", "lpm"] = Field("rfcdm", description=(
         "rfcdm: flexible ring and carrier; rm: rigid ring and carrier; lpm: lumped model"))
     integrator: Literal["pim", "newmark", "hht"] = Field("pim", description="time integrator")
-    hht_alpha: float = Field(0.0, ge=-1.0 / 3.0, le=0.0, description="HHT alpha in [-1/3, 0]")
-    dt: float = Field(3e-5, gt=0, le=1e-2, description="time step [s]")
-    duration: float = Field(0.5, gt=0, description="simulated time [s] (unless revolutions)")
-    revolutions: float | None = Field(None, gt=0, description=(
+    hht_alpha: float = Field(-0.05, ge=-1.0 / 3.0, le=0.0, description=(
+        "alpha of integrator = 'hht' in [-1/3, 0]: numerical damping of the unresolved high "
+        "modes, spectral radius (1 + alpha)/(1 - alpha) = 0.905 at omega*dt -> infinity for "
+        "the default -0.05, second order; 0 would be Newmark (integrator = 'newmark' always "
+        "runs with 0)"))
+    dt: float = Field(3e-5, gt=0, le=1e-2, description=(
+        "time step [s], at least 1e-9; a run of more than 1e9 steps is refused"))
+    duration: float = Field(0.5, gt=0, le=MAX_TIME, description=(
+        "simulated time [s] (give it or revolutions, not both)"))
+    revolutions: float | None = Field(None, gt=0, le=10000.0, description=(
         "simulate this many carrier revolutions instead of a duration"))
-    output_every: int = Field(10, ge=1, description="keep every n-th step in the results")
+    output_every: int = Field(10, ge=1, le=1_000_000,
+                              description="keep every n-th step in the results")
     start: Literal["rest", "quasistatic"] = Field("rest", description=(
         "start from rest (the paper) or from the quasi-static equilibrium at rated speed"))
     settle_time: float | None = Field(None, ge=0, le=1e4, description=(
@@ -44,7 +63,7 @@ class Solver(Strict):
         "damping), dense (any damping, n^2 per step), auto (modal when classical)"))
     stability_check: bool = Field(True, description=(
         "compute the spectral radius of the step map at the start and refuse to run above 1"))
-    residual_limit: float = Field(1e-6, gt=0, le=1.0, description=(
+    residual_limit: float = Field(1e-6, ge=1e-14, le=1.0, description=(
         "stop the run when the relative equation-of-motion residual of a step exceeds this "
         "(the tracked maximum is reported; expected <= 1e-8)"))
     max_contact_iterations: int = Field(50, ge=1, le=10000, description=(
@@ -63,6 +82,14 @@ class Solver(Strict):
 
     @model_validator(mode="after")
     def _coast(self) -> Solver:
+        if self.revolutions is None and not self.duration / self.dt <= MAX_STEPS:
+            raise fail("dt", self.dt, step_count_error(self.dt, self.duration,
+                                                       "solver.duration"))
+        if self.dt < MIN_DT:
+            raise fail("dt", self.dt, f"must be >= {MIN_DT:g} s")
+        if self.revolutions is not None and "duration" in self.model_fields_set:
+            raise fail("revolutions", self.revolutions, "give solver.duration or "
+                       "solver.revolutions, not both (revolutions would override duration)")
         if self.coast_flanks and not self.contact_loss:
             raise fail("coast_flanks", True, "needs contact_loss = true (the linear law lets "
                                              "the drive flanks pull instead)")

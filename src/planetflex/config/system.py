@@ -14,22 +14,30 @@ so a violation is a one-line input error naming the key.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from planetflex.config.base import Strict, fail
+from planetflex.config.base import (
+    MAX_ENTRIES,
+    MAX_INERTIA,
+    MAX_LENGTH,
+    MAX_MASS,
+    MAX_STIFFNESS,
+    Strict,
+    fail,
+)
 
 
 class Spring6(Strict):
     """A 6-DOF diagonal spring (x, y, z translations, rotations about x, y, z)."""
 
-    kx: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N/m")
-    ky: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N/m")
-    kz: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N/m")
-    ktx: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N*m/rad")
-    kty: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N*m/rad")
-    ktz: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N*m/rad")
+    kx: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N/m")
+    ky: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N/m")
+    kz: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N/m")
+    ktx: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N*m/rad")
+    kty: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N*m/rad")
+    ktz: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N*m/rad")
 
     def diagonal(self) -> tuple[float, float, float, float, float, float]:
         """(kx, ky, kz, ktx, kty, ktz)."""
@@ -60,10 +68,11 @@ class Bearings(Strict):
     spline: Spring6 = Spring6(kx=1e8, ky=1e8, kz=1e8, ktx=1e8, kty=1e8)
     ring_hole: Spring6 = Spring6(kx=1e9, ky=1e9, kz=1e9, ktx=1e9, kty=1e9, ktz=1e9)
     ring_holes: int = Field(20, ge=1, le=400, description="number of ring holes (supports)")
-    disabled_ring_holes: list[int] = Field(default_factory=list, description=(
+    disabled_ring_holes: list[int] = Field(default_factory=list, max_length=400, description=(
         "ring holes (1-based, counter-clockwise from +X) left unsupported, as in the "
         "paper's Table 6 cases"))
-    ring_hole_scale: list[float] = Field(default_factory=list, description=(
+    ring_hole_scale: list[Annotated[float, Field(ge=0.0, le=1000.0)]] = Field(
+        default_factory=list, max_length=400, description=(
         "per-hole factor on the ring_hole stiffness, hole 1 first (empty = all 1.0; else one "
         "entry >= 0 per hole; 0 = hole unsupported), as in the paper's Table 6 cases"))
 
@@ -90,6 +99,12 @@ class Bearings(Strict):
         return self
 
 
+#: sun-shaft beam nodes: at most this many (each is a 6-DOF node of the system)
+MAX_SHAFT_NODES = 200
+#: sun-shaft beam elements: at least this long [m]
+MIN_SHAFT_ELEMENT = 1e-3
+
+
 class Shaft(Strict):
     """Sun shaft: hollow circular Timoshenko beam along +Z from the sun to the spline.
 
@@ -100,12 +115,12 @@ class Shaft(Strict):
 
     node_z: list[float] = Field(
         default_factory=lambda: [0.0, 0.15, 0.3, 0.45, 0.6, 0.75, 0.9, 1.05, 1.2, 1.35],
-        description="node positions along +Z [m], strictly increasing (10 nodes by default)")
-    outer_diameter: float = Field(0.30, gt=0, allow_inf_nan=False,
-                                  description="shaft outer diameter [m]")
-    inner_diameter: float = Field(0.0, ge=0, allow_inf_nan=False,
-                                  description="shaft bore diameter [m]")
-    sun_node: int = Field(1, ge=1, description=(
+        min_length=2, max_length=MAX_SHAFT_NODES, description=(
+            "node positions along +Z [m], strictly increasing, at least 1 mm apart (10 nodes "
+            "by default)"))
+    outer_diameter: float = Field(0.30, gt=0, le=5.0, description="shaft outer diameter [m]")
+    inner_diameter: float = Field(0.0, ge=0, le=5.0, description="shaft bore diameter [m]")
+    sun_node: int = Field(1, ge=1, le=MAX_SHAFT_NODES, description=(
         "node (1-based) that carries the sun gear; its node_z must be 0 (the sun mid face)"))
 
     @model_validator(mode="after")
@@ -114,8 +129,14 @@ class Shaft(Strict):
         if len(z) < 2:
             raise fail("node_z", z, "must list at least 2 nodes")
         for i in range(1, len(z)):
+            if not (math.isfinite(z[i]) and abs(z[i]) <= MAX_LENGTH):
+                raise fail(f"node_z[{i}]", z[i], f"must be between {-MAX_LENGTH:g} and "
+                           f"{MAX_LENGTH:g} m")
             if z[i] <= z[i - 1]:
                 raise fail(f"node_z[{i}]", z[i], "must be greater than the previous node")
+            if z[i] - z[i - 1] < MIN_SHAFT_ELEMENT:
+                raise fail(f"node_z[{i}]", z[i], f"must be at least {MIN_SHAFT_ELEMENT:g} m "
+                           f"beyond the previous node ({z[i - 1]!r})")
         if self.sun_node > len(z):
             raise fail("sun_node", self.sun_node,
                        f"is outside the shaft: node_z lists {len(z)} nodes")
@@ -134,9 +155,9 @@ class Shaft(Strict):
 class Inertias(Strict):
     """Optional lumped inertias (rotor side on the carrier input, generator at the spline)."""
 
-    carrier_input: float = Field(0.0, ge=0, allow_inf_nan=False,
+    carrier_input: float = Field(0.0, ge=0, le=MAX_INERTIA,
                                  description="extra inertia on the carrier [kg*m^2]")
-    generator: float = Field(0.0, ge=0, allow_inf_nan=False, description=(
+    generator: float = Field(0.0, ge=0, le=MAX_INERTIA, description=(
         "generator inertia referred to the spline end [kg*m^2]"))
 
 
@@ -154,12 +175,12 @@ class Damping(Strict):
     mesh_ratio: float = Field(0.05, ge=0, lt=1, description="mesh damping ratio zeta_m")
     component_ratio: float = Field(0.02, ge=0, lt=1, description=(
         "modal damping ratio of the elastic coordinates of components and supports"))
-    reference_frequency_hz: float = Field(300.0, gt=0, allow_inf_nan=False, description=(
+    reference_frequency_hz: float = Field(300.0, ge=0.1, le=1e5, description=(
         "frequency at which stiffness-proportional damping gives the stated ratios"))
     component_model: Literal["stiffness", "rayleigh", "modal"] = Field("stiffness", description=(
         "component damping: stiffness-proportional, Rayleigh, or modal"))
-    rayleigh_frequencies_hz: list[float] = Field(default_factory=lambda: [50.0, 1000.0],
-                                                 description=(
+    rayleigh_frequencies_hz: list[Annotated[float, Field(ge=0.01, le=1e5)]] = Field(
+        default_factory=lambda: [50.0, 1000.0], min_length=2, max_length=2, description=(
         "the two frequencies [Hz] at which Rayleigh damping equals component_ratio"))
     support_ratio: float = Field(0.02, ge=0, lt=1, description=(
         "damping ratio of bearings, ring-hole supports and the spline at the reference "
@@ -175,11 +196,17 @@ class Damping(Strict):
         return self
 
 
+#: largest accepted tooth flank error [m] (far beyond any real gear: a typing error in units)
+MAX_TOOTH_ERROR = 1e-3
+
+
 class PinErrors(Strict):
     """Planet pin position errors (offsets in the planet bearing, DESIGN.md 3.2)."""
 
-    radial: list[float] = Field(default_factory=list, description="per planet [m]")
-    tangential: list[float] = Field(default_factory=list, description=(
+    radial: list[Annotated[float, Field(ge=-MAX_TOOTH_ERROR, le=MAX_TOOTH_ERROR)]] = Field(
+        default_factory=list, max_length=12, description="per planet [m]")
+    tangential: list[Annotated[float, Field(ge=-MAX_TOOTH_ERROR, le=MAX_TOOTH_ERROR)]] = Field(
+        default_factory=list, max_length=12, description=(
         "per planet [m], positive in the direction of carrier rotation"))
 
 
@@ -187,10 +214,6 @@ def _check_errors(key: str, values: list[float]) -> None:
     for j, v in enumerate(values):
         if not (math.isfinite(v) and abs(v) <= MAX_TOOTH_ERROR):
             raise fail(f"{key}[{j}]", v, f"must be finite with |e| <= {MAX_TOOTH_ERROR:g} m")
-
-
-#: largest accepted tooth flank error [m] (far beyond any real gear: a typing error in units)
-MAX_TOOTH_ERROR = 1e-3
 
 
 class ToothErrors(Strict):
@@ -203,13 +226,16 @@ class ToothErrors(Strict):
     counter-clockwise from tooth 1, the one in its sun slot 1 at theta_c = 0.
     """
 
-    sun: list[float] = Field(default_factory=list, description=(
+    sun: list[float] = Field(default_factory=list, max_length=MAX_ENTRIES, description=(
         "per sun tooth (zs entries), the flank that meshes with the planets [m]"))
-    ring: list[float] = Field(default_factory=list, description=(
+    ring: list[float] = Field(default_factory=list, max_length=MAX_ENTRIES, description=(
         "per ring tooth (zr entries), the flank that meshes with the planets [m]"))
-    planet_sun_flank: list[list[float]] = Field(default_factory=list, description=(
-        "per planet, per planet tooth (Np lists of zp): the flank that meshes with the sun [m]"))
-    planet_ring_flank: list[list[float]] = Field(default_factory=list, description=(
+    planet_sun_flank: list[Annotated[list[float], Field(max_length=MAX_ENTRIES)]] = Field(
+        default_factory=list, max_length=12, description=(
+            "per planet, per planet tooth (Np lists of zp): the flank that meshes with the "
+            "sun [m]"))
+    planet_ring_flank: list[Annotated[list[float], Field(max_length=MAX_ENTRIES)]] = Field(
+        default_factory=list, max_length=12, description=(
         "per planet, per planet tooth (Np lists of zp): the flank that meshes with the "
         "ring [m]"))
 
@@ -237,16 +263,16 @@ class RigidCarrier(Strict):
     on the axis at the z given here, ``pin.i`` at the planet centres, mid face.
     """
 
-    mass: float = Field(5549.0, gt=0, allow_inf_nan=False, description="carrier mass [kg]")
-    inertia_axial: float = Field(2948.0, gt=0, allow_inf_nan=False,
+    mass: float = Field(5549.0, ge=0.01, le=MAX_MASS, description="carrier mass [kg]")
+    inertia_axial: float = Field(2948.0, ge=1e-6, le=MAX_INERTIA,
                                  description="polar moment of inertia Jz [kg*m^2]")
-    inertia_diametral: float = Field(2084.0, gt=0, allow_inf_nan=False,
+    inertia_diametral: float = Field(2084.0, ge=1e-6, le=MAX_INERTIA,
                                      description="diametral moment of inertia Jx = Jy [kg*m^2]")
-    input_z: float = Field(-0.9, allow_inf_nan=False,
+    input_z: float = Field(-0.9, ge=-MAX_LENGTH, le=MAX_LENGTH,
                            description="axial position of the torque-input hub node [m]")
-    upwind_z: float = Field(-0.6, allow_inf_nan=False,
+    upwind_z: float = Field(-0.6, ge=-MAX_LENGTH, le=MAX_LENGTH,
                             description="axial position of the upwind bearing seat [m]")
-    downwind_z: float = Field(0.6, allow_inf_nan=False,
+    downwind_z: float = Field(0.6, ge=-MAX_LENGTH, le=MAX_LENGTH,
                               description="axial position of the downwind bearing seat [m]")
 
     @model_validator(mode="after")
@@ -264,17 +290,17 @@ class RigidRing(Strict):
     spaced on ``hole_radius``, hole 1 on +X, at axial position ``hole_z``.
     """
 
-    outer_radius: float = Field(1.40, gt=0, allow_inf_nan=False,
+    outer_radius: float = Field(1.40, gt=0, le=MAX_LENGTH,
                                 description="outer radius of the ring body [m]")
-    hole_radius: float = Field(1.30, gt=0, allow_inf_nan=False,
+    hole_radius: float = Field(1.30, gt=0, le=MAX_LENGTH,
                                description="radius of the ring-hole circle [m]")
-    hole_z: float = Field(0.0, allow_inf_nan=False,
+    hole_z: float = Field(0.0, ge=-MAX_LENGTH, le=MAX_LENGTH,
                           description="axial position of the ring-hole nodes [m]")
-    mass: float | None = Field(None, gt=0, allow_inf_nan=False,
+    mass: float | None = Field(None, ge=0.01, le=MAX_MASS,
                                description="ring mass [kg] (default: from the annulus)")
-    inertia_axial: float | None = Field(None, gt=0, allow_inf_nan=False,
+    inertia_axial: float | None = Field(None, ge=1e-6, le=MAX_INERTIA,
                                         description="Jz [kg*m^2] (default: from the annulus)")
-    inertia_diametral: float | None = Field(None, gt=0, allow_inf_nan=False, description=(
+    inertia_diametral: float | None = Field(None, ge=1e-6, le=MAX_INERTIA, description=(
         "Jx = Jy [kg*m^2] (default: from the annulus)"))
 
 
@@ -289,7 +315,8 @@ class Rigid(Strict):
 
     carrier: RigidCarrier = RigidCarrier()
     ring: RigidRing = RigidRing()
-    lpm_mesh_stiffness: Literal["tvms"] | list[float] = Field("tvms", description=(
+    lpm_mesh_stiffness: Literal["tvms"] | list[Annotated[float, Field(
+        gt=0.0, le=MAX_STIFFNESS)]] = Field("tvms", description=(
         "LPM mesh stiffness: 'tvms' (mean TVMS) or [k_sun_planet, k_ring_planet] in N/m "
         "along the flank normal"))
 

@@ -12,12 +12,14 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planetflex.config import Config
+from planetflex.errors import OutputError
 from planetflex.fe import cache
 from planetflex.fe.craig_bampton import CraigBampton, craig_bampton
 from planetflex.fe.model import FEModel, Part, cache_payload, carrier_model, ring_model
@@ -105,18 +107,52 @@ def part_key(cfg: Config, part: Part, phi1: float | None = None) -> str:
     return cache.cache_key(cache_payload(cfg, part, phi1))
 
 
-def condensed_part(cfg: Config, part: Part, phi1: float | None = None,
-                   use_cache: bool = True, model: FEModel | None = None) -> CondensedPart:
-    """The condensed ring or carrier, from the cache when it holds this input.
+def is_cached(cfg: Config, part: Part, phi1: float | None = None) -> bool:
+    """True when the cache holds a complete entry of this part (not verified: a corrupted
+    entry is rebuilt when it is read)."""
+    return cache.has(cache.default_dir(cfg.fe.cache_dir), part_key(cfg, part, phi1))
 
-    ``model``: the full FE model of this input if the caller has it (saves re-meshing).
-    """
-    directory = cache.default_dir(cfg.fe.cache_dir)
-    key = part_key(cfg, part, phi1)
-    if use_cache:
+
+def _check_part(p: CondensedPart) -> CondensedPart:
+    """The entry's arrays fit together (CorruptEntry otherwise): K and M square of one size
+    n, one position per master, n - 6 masters interior frequencies, a (3 S, n) recovery of
+    the S surface points, triangles indexing them."""
+    n = p.K.shape[0] if p.K.ndim == 2 else -1
+    nm = len(p.names)
+    checks = ((p.K.shape == (n, n) and n > 0, "K is not square"),
+              (p.M.shape == (n, n), f"M is {p.M.shape}, K {p.K.shape}"),
+              (p.positions.shape == (nm, 3), f"positions {p.positions.shape} for {nm} masters"),
+              (p.interior_hz.shape == (n - 6 * nm,), "interior frequencies do not match K"),
+              (p.recovery.shape == (3 * p.surface_points.shape[0], n)
+               and p.surface_points.ndim == 2 and p.surface_points.shape[1:] == (3,),
+               "the recovery matrix does not match the surface points"),
+              (p.surface_triangles.ndim == 2 and p.surface_triangles.shape[1:] == (3,)
+               and (p.surface_triangles.size == 0 or 0 <= int(p.surface_triangles.min())
+                    and int(p.surface_triangles.max()) < p.surface_points.shape[0]),
+               "the surface triangles do not index the surface points"),
+              (bool(np.all(np.isfinite(p.K)) and np.all(np.isfinite(p.M))),
+               "K or M is not finite"))
+    for ok, why in checks:
+        if not ok:
+            raise cache.CorruptEntry(f"wrong shapes: {why}")
+    return p
+
+
+def _cached(directory: Path, key: str, part: Part) -> CondensedPart | None:
+    """The cached part, or None (absent; or corrupted, with a warning: it is rebuilt)."""
+    try:
         hit = cache.load(directory, key)
-        if hit is not None:
-            return _from(*hit)
+        return None if hit is None else _check_part(_from(*hit))
+    except (cache.CorruptEntry, KeyError, TypeError, ValueError) as exc:
+        why = str(exc) if isinstance(exc, cache.CorruptEntry) else \
+            f"its metadata is incomplete ({type(exc).__name__}: {exc})"
+        log.warning("the FE cache entry of the %s (%s) is corrupted: %s; rebuilding it", part,
+                    directory / f"{key}.npz", why)
+        return None
+
+
+def _build(cfg: Config, part: Part, phi1: float | None, model: FEModel | None
+           ) -> CondensedPart:
     t0 = time.perf_counter()
     if model is None:
         log.info("%s: meshing (gmsh) and assembling (scikit-fem)", part)
@@ -125,8 +161,36 @@ def condensed_part(cfg: Config, part: Part, phi1: float | None = None,
     log.info("%s: Craig-Bampton reduction of %d DOFs", part, int(model.K.shape[0]))
     cp, _ = condense(model, cfg)
     cp.meta["model_s"] = t_model
-    if use_cache:
+    return cp
+
+
+def condensed_part(cfg: Config, part: Part, phi1: float | None = None,
+                   use_cache: bool = True, model: FEModel | None = None) -> CondensedPart:
+    """The condensed ring or carrier, from the cache when it holds this input.
+
+    ``model``: the full FE model of this input if the caller has it (saves re-meshing).
+    A corrupted entry is rebuilt with a warning; two processes that need the same missing
+    entry build it once (the second waits on the entry's lock, then reads it); an entry that
+    cannot be stored (disk full) is reported and the part is used without caching.
+    """
+    if not use_cache:
+        return _build(cfg, part, phi1, model)
+    directory = cache.default_dir(cfg.fe.cache_dir)
+    key = part_key(cfg, part, phi1)
+    hit = _cached(directory, key, part)
+    if hit is not None:
+        return hit
+    with cache.building(directory, key, on_wait=lambda: log.info(
+            "%s: waiting for another process that builds the same FE cache entry", part)):
+        hit = _cached(directory, key, part)          # built by the process we waited for
+        if hit is not None:
+            return hit
+        cp = _build(cfg, part, phi1, model)
         meta = {"part": cp.name, "frame": cp.frame, "names": list(cp.names),
                 "eigen_modes": cp.eigen_modes, "info": cp.meta, "key": key}
-        cache.store(directory, key, _arrays(cp), meta)
+        try:
+            cache.store(directory, key, _arrays(cp), meta)
+        except OutputError as exc:
+            log.warning("%s: the FE cache entry was not stored (%s); going on without it", part,
+                        exc)
     return cp

@@ -21,12 +21,12 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from planetflex.config import Config
-from planetflex.errors import InputError
+from planetflex.errors import InputError, OutputError
 from planetflex.fe import cache
 from planetflex.fe.component import surface_displacement
 from planetflex.fe.fullfe import full_modes, full_static
 from planetflex.fe.model import FEModel
-from planetflex.fe.part import CondensedPart, condensed_part, full_model, part_key
+from planetflex.fe.part import CondensedPart, condensed_part, full_model, log, part_key
 
 FloatArray = NDArray[np.float64]
 Supports = Literal["free", "hole_springs", "holes_clamped"]
@@ -85,21 +85,74 @@ def cms_modes(cfg: Config, part: CondensedPart, count: int, supports: Supports =
     return hz[skip:], Q[:, skip:]
 
 
+#: full-FE reference modes computed at least (cached; a larger --count extends the entry)
+FE_REFERENCE_MODES = 20
+
+
+class FullModel:
+    """The full FE model of a part, built on first use and then kept (meshing and assembly
+    take minutes for the reference parts): the reports that need it share one."""
+
+    def __init__(self, cfg: Config, part: Literal["ring", "carrier"],
+                 phi1: float | None = None, model: FEModel | None = None) -> None:
+        self.cfg, self.part, self.phi1 = cfg, part, phi1
+        self._model = model
+
+    def __call__(self) -> FEModel:
+        if self._model is None:
+            log.info("%s: full FE reference: meshing (gmsh) and assembling (scikit-fem)",
+                     self.part)
+            self._model = full_model(self.cfg, self.part, self.phi1)
+        return self._model
+
+    @property
+    def built(self) -> FEModel | None:
+        """The model if it is built already (else None: nothing is meshed)."""
+        return self._model
+
+
+def _cached_array(directory: Any, key: str, name: str, what: str) -> FloatArray | None:
+    try:
+        hit = cache.load(directory, key)
+    except cache.CorruptEntry as exc:
+        log.warning("the FE cache entry of the %s (%s) is corrupted: %s; recomputing it", what,
+                    key, exc)
+        return None
+    if hit is None or name not in hit[0]:
+        return None
+    return np.asarray(hit[0][name])
+
+
 def fe_modes(cfg: Config, component: Literal["ring", "carrier"], count: int,
              supports: Supports = "free", phi1: float | None = None,
-             model: FEModel | None = None) -> FloatArray:
-    """Full-FE frequencies [Hz] for the same conditions (cached)."""
+             model: FEModel | FullModel | None = None) -> FloatArray:
+    """Full-FE frequencies [Hz] for the same conditions: the first ``count`` (cached, the
+    entry independent of ``count``: it holds at least FE_REFERENCE_MODES and is extended when
+    more are asked for)."""
     directory = cache.default_dir(cfg.fe.cache_dir)
     base = part_key(cfg, component, phi1)
     b = cfg.bearings
     springs = (b.ring_hole.model_dump_json() + repr(list(b.ring_hole_scale))
                + repr(sorted(b.disabled_ring_holes))) if supports == "hole_springs" else ""
-    key = hashlib.sha256(f"{base}:full:{supports}:{count}:{springs}".encode()).hexdigest()
-    hit = cache.load(directory, key)
-    if hit is not None:
-        return np.asarray(hit[0]["fe_hz"])
-    if model is None:
-        model = full_model(cfg, component, phi1)
+    key = hashlib.sha256(f"{base}:full:{supports}:{springs}".encode()).hexdigest()
+    hit = _cached_array(directory, key, "fe_hz", f"{component} full-FE frequencies")
+    if hit is not None and hit.size >= count:
+        return hit[:count]
+    get = model if isinstance(model, FullModel) else FullModel(cfg, component, phi1, model)
+    wanted = max(count, FE_REFERENCE_MODES)
+    fem = get()
+    log.info("%s: full FE reference: %d modes of %d DOFs", component, wanted,
+             int(fem.K.shape[0]))
+    hz = _full_fe_modes(cfg, fem, wanted, supports)
+    try:
+        cache.store(directory, key, {"fe_hz": hz}, {"base": base, "supports": supports})
+    except OutputError as exc:
+        log.warning("the full-FE frequencies were not cached (%s)", exc)
+    return hz[:count]
+
+
+def _full_fe_modes(cfg: Config, model: FEModel, count: int, supports: Supports) -> FloatArray:
+    """The first ``count`` full-FE frequencies [Hz] under ``supports``."""
     nb = model.W.shape[0]
     tmp = CondensedPart(name=model.name, frame=model.frame, names=model.names,
                         positions=model.positions, K=np.zeros((nb, nb)), M=np.zeros((nb, nb)),
@@ -116,8 +169,7 @@ def fe_modes(cfg: Config, component: Literal["ring", "carrier"], count: int,
         hz, _ = full_modes(model.K, model.M, model.W, sp.csr_matrix(Kb), model.Mb,
                            count + skip, sigma)
         hz = hz[skip:]
-    cache.store(directory, key, {"fe_hz": hz}, {"base": base, "supports": supports})
-    return hz
+    return np.asarray(hz)
 
 
 def _clamped_fe(model: Any, fixed: NDArray[np.int64], count: int) -> FloatArray:
@@ -139,7 +191,7 @@ def _clamped_fe(model: Any, fixed: NDArray[np.int64], count: int) -> FloatArray:
 
 def component_modes(cfg: Config, component: Literal["ring", "carrier"], count: int,
                     supports: Supports = "free", phi1: float | None = None,
-                    model: FEModel | None = None) -> dict[str, Any]:
+                    model: FEModel | FullModel | None = None) -> dict[str, Any]:
     """Condensed vs full-FE frequencies of the ring or carrier (paper Tables 4/5).
 
     Keys: ``fe_hz``, ``cms_hz``, ``difference_percent`` ((cms - fe)/fe * 100),
@@ -152,9 +204,10 @@ def component_modes(cfg: Config, component: Literal["ring", "carrier"], count: i
         raise InputError("component", component, "must be ring or carrier")
     if count < 1:
         raise InputError("count", count, "must be >= 1")
-    part = condensed_part(cfg, component, phi1, model=model)
+    full = model if isinstance(model, FullModel) else FullModel(cfg, component, phi1, model)
+    part = condensed_part(cfg, component, phi1, model=full.built)
     cms, Q = cms_modes(cfg, part, count, supports)
-    fe = fe_modes(cfg, component, count, supports, phi1, model)
+    fe = fe_modes(cfg, component, count, supports, phi1, full)
     n = min(cms.size, fe.size)
     diff = (cms[:n] - fe[:n]) / fe[:n] * 100.0
     shapes = {"points": part.surface_points, "triangles": part.surface_triangles,
@@ -168,7 +221,7 @@ def component_modes(cfg: Config, component: Literal["ring", "carrier"], count: i
 
 
 def pin_deflection(cfg: Config, force: float = 1.0e6, phi1: float | None = None,
-                   model: FEModel | None = None) -> dict[str, Any]:
+                   model: FEModel | FullModel | None = None) -> dict[str, Any]:
     """Carrier pins under clockwise tangential forces, input master fixed (paper Fig. 18).
 
     Each pin master gets ``force`` [N] along -e_psi (clockwise seen from +Z), i.e. the
@@ -176,9 +229,8 @@ def pin_deflection(cfg: Config, force: float = 1.0e6, phi1: float | None = None,
     pin displacements (master DOFs), the full-FE ones, their tangential components and the
     surface displacement for the picture.
     """
-    if model is None:
-        model = full_model(cfg, "carrier", phi1)
-    part = condensed_part(cfg, "carrier", phi1, model=model)
+    full = model if isinstance(model, FullModel) else FullModel(cfg, "carrier", phi1, model)
+    part = condensed_part(cfg, "carrier", phi1, model=full.built)
     nb = part.n_master_dofs
     F = np.zeros(nb)
     pins = [m for m, nm in enumerate(part.names) if nm.startswith("pin.")]
@@ -193,7 +245,18 @@ def pin_deflection(cfg: Config, force: float = 1.0e6, phi1: float | None = None,
     Fq = np.zeros(part.K.shape[0])
     Fq[:nb] = F
     q[keep] = sla.solve(part.K[np.ix_(keep, keep)], Fq[keep], assume_a="sym")
-    _, b_full = full_static(model.K, model.W, sp.csr_matrix((nb, nb)), F, fixed)
+    directory = cache.default_dir(cfg.fe.cache_dir)
+    key = hashlib.sha256(f"{part_key(cfg, 'carrier', phi1)}:pins:{force!r}".encode()
+                         ).hexdigest()
+    b_full = _cached_array(directory, key, "b_full", "carrier full-FE pin deflection")
+    if b_full is None:
+        fem = full()
+        log.info("carrier: full FE reference: pin deflection (%d DOFs)", int(fem.K.shape[0]))
+        _, b_full = full_static(fem.K, fem.W, sp.csr_matrix((nb, nb)), F, fixed)
+        try:
+            cache.store(directory, key, {"b_full": np.asarray(b_full)}, {"force": force})
+        except OutputError as exc:
+            log.warning("the full-FE pin deflection was not cached (%s)", exc)
     tang = []
     for m in pins:
         x, y, _ = part.positions[m]

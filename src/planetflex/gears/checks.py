@@ -88,6 +88,29 @@ def _interference(mesh: GearMesh, warnings: list[str]) -> None:
                                 f"{2 * gear.form_radius:.5g} m (into the root fillet)")
 
 
+def _contact_key(g: Gears, mesh: GearMesh) -> tuple[str, object]:
+    """The key to change for a contact ratio below 1: a given centre distance, else a given
+    tip diameter of the mesh's gears, else the face width (the overlap ratio)."""
+    if g.center_distance is not None:
+        return "gears.center_distance", g.center_distance
+    for gear in (mesh.gear_a, mesh.gear_b):
+        d = getattr(g, gear.name).tip_diameter
+        if d is not None:
+            return f"gears.{gear.name}.tip_diameter", d
+    return "gears.face_width", g.face_width
+
+
+def _pointed_key(g: Gears, gear: Gear) -> tuple[str, object]:
+    """The key to change for a pointed tooth: a given tip diameter, else a tooth-thickness
+    allowance that makes the difference, else the profile shift."""
+    data = getattr(g, gear.name)
+    if data.tip_diameter is not None:
+        return f"gears.{gear.name}.tip_diameter", data.tip_diameter
+    if data.tooth_thickness_allowance > 0:
+        return f"gears.{gear.name}.tooth_thickness_allowance", data.tooth_thickness_allowance
+    return f"gears.{gear.name}.profile_shift", data.profile_shift
+
+
 def check_stage(g: Gears, geom: StageGeometry) -> list[str]:
     """Raise DesignError for impossible designs; return warnings for unusual ones."""
     warnings: list[str] = []
@@ -95,7 +118,8 @@ def check_stage(g: Gears, geom: StageGeometry) -> list[str]:
     _clearance(g, geom)
     for mesh in (geom.sun_planet, geom.ring_planet):
         if mesh.path_length <= 0 or mesh.contact_ratio_total < 1.0:
-            raise DesignError("gears.face_width", g.face_width,
+            key, value = _contact_key(g, mesh)
+            raise DesignError(key, value,
                               f"{mesh.name} total contact ratio {mesh.contact_ratio_total:.4f} "
                               "< 1: the mesh cannot transmit motion continuously")
         if mesh.contact_ratio_transverse < 1.0:
@@ -104,9 +128,9 @@ def check_stage(g: Gears, geom: StageGeometry) -> list[str]:
         _interference(mesh, warnings)
     for gear in (geom.sun, geom.planet, geom.ring):
         land = tip_land(gear)
-        if land <= 0:
-            raise DesignError(f"gears.{gear.name}.tip_diameter", 2 * gear.tip_radius,
-                              f"the {gear.name} tooth is pointed below its tip "
+        if not land > 0:
+            key, value = _pointed_key(g, gear)
+            raise DesignError(key, value, f"the {gear.name} tooth is pointed below its tip "
                               f"(tip land {land * 1e3:.3f} mm)")
         if land < 0.2 * gear.normal_module:
             warnings.append(f"{gear.name}: tip land {land * 1e3:.2f} mm < 0.2 mn "

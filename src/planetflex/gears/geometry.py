@@ -172,6 +172,11 @@ def _rack_form_roll(r: float, alpha_t: float, x: float, mn: float, hfp: float,
 
 # --------------------------------------------------------------------------- builder
 
+#: a given centre distance may differ from the profile shifts' one by this many normal
+#: modules (larger differences are a units slip, or a design the shifts do not describe)
+CENTER_DISTANCE_RANGE = 1.0
+
+
 def stage_geometry(g: Gears) -> StageGeometry:
     """Derive the stage geometry from the input; raises :class:`DesignError` for bad designs.
 
@@ -205,13 +210,25 @@ def stage_geometry(g: Gears) -> StageGeometry:
     # --- centre distance (common to both meshes)
     inv_sp = float(inv(at)) + 2.0 * (xs + xp) * math.tan(an) / (zs + zp)
     inv_rp = float(inv(at)) + 2.0 * (xp + xr_iso) * math.tan(an) / (zp - zr)
-    if inv_sp <= 0 or inv_rp <= 0:
+    if inv_sp <= 0:
         raise DesignError("gears.sun.profile_shift", xs,
-                          "the profile shifts give no operating pressure angle (inv < 0)")
+                          f"with planet.profile_shift = {xp!r} the sun-planet shifts give no "
+                          "operating pressure angle (inv alpha_w <= 0): raise x_sun + x_planet")
+    if inv_rp <= 0:
+        raise DesignError("gears.ring.profile_shift", g.ring.profile_shift,
+                          f"with planet.profile_shift = {xp!r} the ring-planet shifts give no "
+                          "operating pressure angle (inv alpha_w <= 0): raise the ring's "
+                          "profile_shift (paper's sign) or lower the planet's")
     a_sp = (rs + rp) * math.cos(at) / math.cos(inv_inverse(inv_sp))
     a_rp = (rr - rp) * math.cos(at) / math.cos(inv_inverse(inv_rp))
     if g.center_distance is not None:
         a = g.center_distance
+        for name, a_shift in (("sun-planet", a_sp), ("ring-planet", a_rp)):
+            if abs(a - a_shift) > CENTER_DISTANCE_RANGE * mn:
+                raise DesignError("gears.center_distance", a,
+                                  f"must be within {CENTER_DISTANCE_RANGE:g} normal module of "
+                                  f"the {name} centre distance of the profile shifts, "
+                                  f"{a_shift:.6g} m (or omit it)")
         for name, rbsum in (("sun-planet", rbs + rbp), ("ring-planet", rbr - rbp)):
             if a <= rbsum:
                 raise DesignError("gears.center_distance", a,

@@ -252,6 +252,23 @@ def settle_time(cfg: Config) -> float:
     return SETTLE_FROM_REST if cfg.solver.start == "rest" else 0.0
 
 
+def make_integrator(problem: Any, cfg: Config, integrator: str | None = None) -> Any:
+    """The integrator of ``integrator`` (default ``solver.integrator``): ``pim``, ``newmark``
+    (average acceleration, alpha = 0 whatever ``solver.hht_alpha`` says) or ``hht``
+    (``solver.hht_alpha``, default -0.05)."""
+    from planetflex.solve.integrator import IntegratorSettings
+    from planetflex.solve.newmark import Newmark
+    from planetflex.solve.pim import PIM
+
+    scheme = integrator or cfg.solver.integrator
+    if scheme not in ("pim", "newmark", "hht"):
+        raise InputError("--integrator" if integrator else "solver.integrator", scheme,
+                         "must be one of pim, newmark, hht")
+    alpha = cfg.solver.hht_alpha if scheme == "hht" else 0.0
+    settings = IntegratorSettings.from_config(cfg.solver, hht_alpha=alpha)
+    return PIM(problem, settings) if scheme == "pim" else Newmark(problem, settings)
+
+
 def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None = None,
                  duration: float | None = None, revolutions: float | None = None,
                  integrator: str | None = None, out_dir: Path | None = None,
@@ -263,13 +280,7 @@ def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None =
     ``status = "failed"`` and the message naming step, time and cause (and, with
     ``out_dir``, written to disk before the error propagates to the caller).
     """
-    from planetflex.solve.integrator import (
-        IntegrationFailure,
-        IntegrationInterrupted,
-        IntegratorSettings,
-    )
-    from planetflex.solve.newmark import Newmark
-    from planetflex.solve.pim import PIM
+    from planetflex.solve.integrator import IntegrationFailure, IntegrationInterrupted
 
     name = model or cfg.solver.model
     system = system if system is not None else build_model(cfg, name)
@@ -284,19 +295,10 @@ def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None =
                 f"{omega_dt:.3g} > 2 at dt = {cfg.solver.dt:g} s: stable, but that mode is "
                 "not resolved (low-pass the outputs, or lower dt)")
     scheme = integrator or cfg.solver.integrator
-    settings = IntegratorSettings.from_config(cfg.solver)
-    if scheme == "pim":
-        ig: Any = PIM(problem, settings)
-    elif scheme in ("newmark", "hht"):
-        ig = Newmark(problem, settings)
-    else:
-        raise InputError("--integrator", scheme, "must be one of pim, newmark, hht")
-    revs = revolutions if revolutions is not None else (
-        cfg.solver.revolutions if duration is None else None)
-    t_end = duration if duration is not None else cfg.solver.duration
-    stop_angle = 2 * math.pi * revs if revs is not None else None
-    if stop_angle is not None:
-        t_end = max(t_end, 50.0 * stop_angle / cfg.loads.rated_carrier_speed)
+    ig = make_integrator(problem, cfg, integrator)
+    from planetflex.solve.preflight import run_span
+
+    t_end, stop_angle, _ = run_span(cfg, duration, revolutions)
     q0 = qd0 = None
     if cfg.solver.start == "quasistatic":
         q0, qd0 = quasistatic_start(system, cfg)
