@@ -7,8 +7,10 @@ and exit with the error's code (2 for bad input); nothing prints a traceback for
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import typer
+import typer.main
 
 from planetflex.cli import (
     geometry_cmd,
@@ -45,11 +47,22 @@ for _module in (init_cmd, geometry_cmd, tvms_cmd, modes_cmd, quasistatic_cmd, ru
     _module.register(app)
 
 
+_COMMAND: list[object] = []
+
+
+def _command() -> Any:
+    """The click command of ``app``, built once (typer rebuilds it on every ``app()`` call,
+    about 40 ms: a script or test that calls :func:`main` many times pays it once)."""
+    if not _COMMAND:
+        _COMMAND.append(typer.main.get_command(app))
+    return _COMMAND[0]
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning planetflex errors into one line and an exit code."""
     try:
         # without standalone mode typer returns the code of an Exit, Ctrl-C's 130 included
-        rv = app(args=argv, standalone_mode=False)
+        rv = _command()(args=argv, standalone_mode=False)
     except PlanetflexError as exc:
         print(f"planetflex: error: {exc}", file=sys.stderr)
         return exc.exit_code

@@ -11,9 +11,6 @@ import typer
 
 from planetflex.cli.common import ConfigArg, get_config, output_folder, print_json
 
-#: K_gamma in the summary: samples whose mean mesh load is at least this share of its peak
-LOADED = 0.05
-
 
 def summary(ds: Any) -> dict[str, Any]:
     """Short summary of a results Dataset (final speed, peak loads, K_gamma max)."""
@@ -27,7 +24,9 @@ def summary(ds: Any) -> dict[str, Any]:
         out["final_sun_speed"] = float(ds.sun_speed[-1])
         out["simulated_time"] = float(ds[dim][-1])
     out["final_theta_c"] = float(ds.theta_c[-1])
-    from planetflex.results.metrics import settled_window
+    from planetflex.results.metrics import LOADED_SHARE, loaded_samples, settled_window
+
+    share = LOADED_SHARE
 
     coord = np.asarray(ds[dim].values, dtype=float)
     settle = float(ds.attrs.get("settle_time", 0.0)) if dim == "time" else 0.0
@@ -35,12 +34,12 @@ def summary(ds: Any) -> dict[str, Any]:
     if window is not None:
         settled = coord >= window[0]
         basis = (f"t >= {settle:g} s (the start-up is excluded: solver.settle_time) and mean "
-                 f"mesh load at least {LOADED:.0%} of its peak")
+                 f"mesh load at least {share:.0%} of its peak")
     else:
         if settle > 0:
             basis = f"all samples (the run is shorter than solver.settle_time = {settle:g} s)"
         else:
-            basis = f"samples whose mean mesh load is at least {LOADED:.0%} of its peak"
+            basis = f"samples whose mean mesh load is at least {share:.0%} of its peak"
         settled = np.ones_like(coord, dtype=bool)
     startup_max = float("nan")
     for m in ("sun_planet", "ring_planet"):
@@ -54,8 +53,7 @@ def summary(ds: Any) -> dict[str, Any]:
         # per cent of the load, where Np max F / sum F says nothing about sharing; and after
         # the start-up transient, whose planet-to-planet waves are not load sharing
         kg = ds.load_sharing.sel(mesh=m).values
-        mean = load.mean(axis=1) if load.size else load
-        loaded = mean >= LOADED * np.nanmax(mean) if mean.size else mean.astype(bool)
+        loaded = loaded_samples(ds, m)
         sel = kg[loaded & settled] if np.any(loaded & settled) else kg[settled]
         out[f"load_sharing_max_{m}"] = float(np.nanmax(sel)) if sel.size else float("nan")
         out[f"load_sharing_mean_{m}"] = float(np.nanmean(sel)) if sel.size else float("nan")
@@ -89,6 +87,20 @@ def summary(ds: Any) -> dict[str, Any]:
     return out
 
 
+#: summary keys that are ratios (no unit), matched before the units by name below
+_DIMENSIONLESS = ("load_sharing", "factor", "ratio", "samples", "residual", "radius",
+                  "omega_dt", "steps", "separation")
+_UNITS = (("speed", "rad/s"), ("load", "N"), ("time", "s"), ("theta", "rad"))
+
+
+def summary_unit(key: str) -> str:
+    """The unit of a summary key for the table (``""`` for dimensionless factors such as the
+    face load factor KHbeta and the load-sharing coefficient)."""
+    if any(d in key for d in _DIMENSIONLESS):
+        return ""
+    return next((u for name, u in _UNITS if name in key), "")
+
+
 def print_summary(data: dict[str, Any], title: str) -> None:
     """A readable table of :func:`summary`."""
     from rich.console import Console
@@ -97,11 +109,8 @@ def print_summary(data: dict[str, Any], title: str) -> None:
     t = Table(title=title)
     t.add_column("quantity")
     t.add_column("value", justify="right")
-    units = {"speed": "rad/s", "load": "N", "time": "s", "theta": "rad"}
     for k, v in data.items():
-        unit = next((u for key, u in units.items() if key in k), "")
-        if "load_sharing" in k:
-            unit = ""
+        unit = summary_unit(k)
         if isinstance(v, float):
             txt = f"{v:.6g}"
         else:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import re
+import typing
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
@@ -204,7 +205,7 @@ def field_range(info: FieldInfo) -> str:
     empty when the key has none. ``planetflex init`` writes it beside every key and
     docs/input.md tabulates it."""
     lo = hi = ""
-    length = ""
+    n_lo = n_hi = None
     for m in info.metadata:
         for attr, op in (("gt", "<"), ("ge", "<=")):
             v = getattr(m, attr, None)
@@ -214,13 +215,34 @@ def field_range(info: FieldInfo) -> str:
             v = getattr(m, attr, None)
             if v is not None:
                 hi = f" {op} {_number(v)}"
-        if getattr(m, "max_length", None) is not None:
-            mn = getattr(m, "min_length", None)
-            length = f"{mn if mn is not None else 0} to {m.max_length} entries"
-        elif getattr(m, "min_length", None) is not None:
-            length = f"at least {m.min_length} entries"
+        n_lo = getattr(m, "min_length", None) if getattr(m, "min_length", None) is not None \
+            else n_lo
+        n_hi = getattr(m, "max_length", None) if getattr(m, "max_length", None) is not None \
+            else n_hi
+    length = ""
+    if n_hi is not None:
+        length = f"{n_hi} entries" if n_lo == n_hi else f"{n_lo or 0} to {n_hi} entries"
+        if info.annotation is str:
+            length = f"at most {n_hi} characters"
+    elif n_lo is not None:
+        length = f"at least {n_lo} entries"
     text = f"{lo}x{hi}" if (lo or hi) else ""
+    each = _element_range(info.annotation)
+    if each:
+        text = f"each {each}"
     return ", ".join(t for t in (text, length) if t)
+
+
+def _element_range(annotation: Any) -> str:
+    """``0 <= x < 360`` of a ``list[Annotated[float, Field(...)]]`` (possibly Optional)."""
+    for arg in (annotation, *typing.get_args(annotation)):
+        if typing.get_origin(arg) is list:
+            (elem,) = typing.get_args(arg) or (None,)
+            if typing.get_origin(elem) is typing.Annotated:
+                info = FieldInfo.merge_field_infos(*[m for m in typing.get_args(elem)[1:]
+                                                     if isinstance(m, FieldInfo)])
+                return field_range(info)
+    return ""
 
 
 def finite_in(key: str, values: list[float], lo: float, hi: float, what: str = "") -> None:

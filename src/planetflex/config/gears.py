@@ -69,7 +69,7 @@ class ShaperCutter(Strict):
 
 
 class Stiffness(Strict):
-    """Settings of the potential-energy mesh stiffness (DESIGN.md 3.5)."""
+    """Settings of the potential-energy mesh stiffness (docs/stiffness.md)."""
 
     slices: int = Field(20, ge=1, le=400, description="spur slices per helical tooth, Nk")
     table_points: int = Field(401, ge=11, le=4001,

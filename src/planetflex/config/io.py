@@ -13,7 +13,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from planetflex.config.base import validate
+from planetflex.config.base import field_range, validate
 from planetflex.config.model import Config
 from planetflex.errors import InputError
 
@@ -162,6 +162,9 @@ def _write_model(model: BaseModel, table: str, out: list[str]) -> None:
             subs.append((name, value))
             continue
         desc = info.description or ""
+        rng = field_range(info)
+        if rng:
+            desc = f"{desc}; range {rng}" if desc else f"range {rng}"
         if value is None:
             scalars.append(f"# {name} = ...  ({desc}; optional)" if desc else f"# {name} = ...")
             continue
@@ -170,14 +173,25 @@ def _write_model(model: BaseModel, table: str, out: list[str]) -> None:
         scalars.append(f"{name} = {_toml_value(value)}")
     if scalars:
         if table:
-            doc = (type(model).__doc__ or "").strip().splitlines()
             out.append("")
-            if doc:
-                out.append(f"# {doc[0]}")
+            summary = first_sentence(type(model).__doc__ or "")
+            if summary:
+                out.append(f"# {summary}")
             out.append(f"[{table}]")
         out.extend(scalars)
     for name, sub in subs:
         _write_model(sub, f"{table}.{name}" if table else name, out)
+
+
+def first_sentence(doc: str) -> str:
+    """The first sentence of a docstring's first paragraph, on one line (a docstring's first
+    line may stop mid-sentence)."""
+    para = " ".join(doc.strip().split("\n\n")[0].split())
+    for i, c in enumerate(para):
+        if c == "." and (i + 1 == len(para) or para[i + 1] == " ") and \
+                para.count("(", 0, i) == para.count(")", 0, i):
+            return para[:i + 1]
+    return para
 
 
 def config_to_toml(cfg: Config) -> str:

@@ -201,7 +201,7 @@ MAX_TOOTH_ERROR = 1e-3
 
 
 class PinErrors(Strict):
-    """Planet pin position errors (offsets in the planet bearing, DESIGN.md 3.2)."""
+    """Planet pin position errors (offsets in the planet bearing, docs/system.md)."""
 
     radial: list[Annotated[float, Field(ge=-MAX_TOOTH_ERROR, le=MAX_TOOTH_ERROR)]] = Field(
         default_factory=list, max_length=12, description="per planet [m]")
@@ -217,7 +217,7 @@ def _check_errors(key: str, values: list[float]) -> None:
 
 
 class ToothErrors(Strict):
-    """Per-tooth flank errors [m] along the flank normal (DESIGN.md 3.3), for the RM and
+    """Per-tooth flank errors [m] along the flank normal (docs/model.md), for the RM and
     RFCDM: ``e > 0`` is material missing on the loaded flank, a gap the mesh closes before
     that tooth carries load; ``e < 0`` excess material. Empty lists: no errors. A slice's gap
     is the sum of the errors of the two teeth in contact. Numbering (docs/model.md,

@@ -175,6 +175,8 @@ def _rack_form_roll(r: float, alpha_t: float, x: float, mn: float, hfp: float,
 #: a given centre distance may differ from the profile shifts' one by this many normal
 #: modules (larger differences are a units slip, or a design the shifts do not describe)
 CENTER_DISTANCE_RANGE = 1.0
+#: bore / root diameter of an external gear: at least this
+MIN_BORE_RATIO = 0.1
 
 
 def stage_geometry(g: Gears) -> StageGeometry:
@@ -257,6 +259,11 @@ def stage_geometry(g: Gears) -> StageGeometry:
         if bore >= rf:
             raise DesignError(f"gears.{name}.bore_diameter", 2 * bore,
                               f"must be below the root diameter {2 * rf:.6g} m")
+        if bore < MIN_BORE_RATIO * rf:
+            raise DesignError(f"gears.{name}.bore_diameter", 2 * bore,
+                              f"must be at least {MIN_BORE_RATIO:g} x the root diameter "
+                              f"({2 * MIN_BORE_RATIO * rf:.6g} m): the fillet-foundation term "
+                              "(Sainsot et al. 2004) is fitted for r_f / r_int up to about 7")
         s_t = mt * (math.pi / 2 + 2 * x * math.tan(an)) - d.tooth_thickness_allowance / math.cos(
             beta)
         rho_f = _rack_form_roll(r, at, x, mn, hfp, rho, an)

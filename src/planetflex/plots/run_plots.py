@@ -301,7 +301,9 @@ def plot_load_sharing(ds: Runs, path: str | Path, dpi: int = 150) -> Path:
             keep = x >= settle if r else np.ones(x.shape, dtype=bool)
             for mesh, lw, ls in (("ring_planet", 1.0, "-"), ("sun_planet", 0.6, ":")):
                 v = kg.sel(mesh=mesh).values
-                top = float(np.nanmax(v[keep])) if keep.any() else float("nan")
+                # the maximum of the run summary: over the loaded samples only
+                sel = keep & metrics.loaded_samples(d, mesh)
+                top = float(np.nanmax(v[sel])) if sel.any() else float("nan")
                 ax.plot(x[keep], v[keep], color=f"C{i}", lw=lw, ls=ls,
                         label=f"{label} {mesh.replace('_', '-')} (max {top:.4f})")
     for r, ax in enumerate(axs):
@@ -317,6 +319,9 @@ def plot_load_sharing(ds: Runs, path: str | Path, dpi: int = 150) -> Path:
                          fontsize=9)
     axs[-1].set_xlabel(_x(runs[0][1])[1])
     axs[0].set_title("Load-sharing coefficient (Eq. 36; paper Figs. 28, 35)" + _title(runs))
+    fig.text(0.01, 0.0, f"max: over the samples whose mean mesh load is at least "
+             f"{metrics.LOADED_SHARE:.0%} of its peak (as in the run summary)", fontsize=6,
+             color="0.4", va="bottom")
     return _save(fig, path, dpi)
 
 

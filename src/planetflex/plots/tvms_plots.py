@@ -21,18 +21,23 @@ if TYPE_CHECKING:
 _TERMS = ("hertz", "bending", "shear", "axial", "foundation")
 
 
+
+#: stiffness axes: N/m divided by this, labelled STIFFNESS_LABEL (1e9 N/m = 1 GN/m = 1 kN/um)
+STIFFNESS_SCALE = 1e9
+STIFFNESS_LABEL = "mesh stiffness [GN/m] (= kN/um)"
+
 def mesh_stiffness_figure(rep: MeshStiffnessReport) -> Figure:
     """Three panels: mesh stiffness over planet rotation (with the carrier angle on top),
     single-pair stiffness along the path, and the shares of the single-pair compliance."""
     fig = Figure(figsize=(8.0, 9.0), layout="constrained")
     ax1, ax2, ax3 = fig.subplots(3, 1)
     deg = np.degrees(rep.angle)
-    ax1.plot(deg, rep.stiffness / 1e9, color="C0", lw=1.4, label=f"PEM, {rep.slices} slices")
-    ax1.axhline(rep.mean / 1e9, color="C0", ls=":", lw=1.0, label=f"mean {rep.mean / 1e9:.3f}")
-    ax1.axhline(rep.iso_mesh / 1e9, color="C3", ls="--", lw=1.0,
-                label=f"ISO 6336-1 c_ga b = {rep.iso_mesh / 1e9:.3f}")
+    ax1.plot(deg, rep.stiffness / STIFFNESS_SCALE, color="C0", lw=1.4, label=f"PEM, {rep.slices} slices")
+    ax1.axhline(rep.mean / STIFFNESS_SCALE, color="C0", ls=":", lw=1.0, label=f"mean {rep.mean / STIFFNESS_SCALE:.3f}")
+    ax1.axhline(rep.iso_mesh / STIFFNESS_SCALE, color="C3", ls="--", lw=1.0,
+                label=f"ISO 6336-1 c_ga b = {rep.iso_mesh / STIFFNESS_SCALE:.3f}")
     ax1.set_xlabel("planet rotation relative to the carrier [deg]")
-    ax1.set_ylabel("mesh stiffness [N/um]")
+    ax1.set_ylabel(STIFFNESS_LABEL)
     foundation = f", ring foundation: {rep.ring_foundation}" if rep.ring_foundation != "n/a" \
         else ""
     ax1.set_title(f"{rep.mesh.replace('_', '-')} mesh stiffness (transverse){foundation}")
@@ -45,13 +50,13 @@ def mesh_stiffness_figure(rep: MeshStiffnessReport) -> Figure:
     c = rep.curve
     b = c.face_width
     s_mm = c.s * 1e3
-    ax2.plot(s_mm, c.stiffness * b / 1e9, color="C1", lw=1.4, label="single pair x b")
-    ax2.axhline(rep.iso_single / 1e9, color="C3", ls="--", lw=1.0,
-                label=f"ISO 6336-1 c' b = {rep.iso_single / 1e9:.3f}")
+    ax2.plot(s_mm, c.stiffness * b / STIFFNESS_SCALE, color="C1", lw=1.4, label="single pair x b")
+    ax2.axhline(rep.iso_single / STIFFNESS_SCALE, color="C3", ls="--", lw=1.0,
+                label=f"ISO 6336-1 c' b = {rep.iso_single / STIFFNESS_SCALE:.3f}")
     for k in range(1, int(math.ceil(c.path_length / c.base_pitch))):
         ax2.axvline(k * c.base_pitch * 1e3, color="0.7", lw=0.8)
     ax2.set_xlabel("path of contact from the start of active contact s [mm]")
-    ax2.set_ylabel("single-pair stiffness [N/um]")
+    ax2.set_ylabel("single-pair " + STIFFNESS_LABEL)
     ax2.set_xlim(0.0, c.path_length * 1e3)
     ax2.legend(loc="lower center", fontsize=8)
 
@@ -91,10 +96,10 @@ def stage_tvms_figure(reports: list[MeshStiffnessReport]) -> Figure:
         label = rep.mesh.replace("_", "-")
         if rep.ring_foundation != "n/a":
             label += f" (ring foundation: {rep.ring_foundation})"
-        ax.plot(np.degrees(rep.angle * rep.carrier_per_planet), rep.stiffness / 1e9,
+        ax.plot(np.degrees(rep.angle * rep.carrier_per_planet), rep.stiffness / STIFFNESS_SCALE,
                 color=f"C{i}", lw=1.3, label=label)
     ax.set_xlabel("carrier rotation [deg]")
-    ax.set_ylabel("mesh stiffness [N/um]")
+    ax.set_ylabel(STIFFNESS_LABEL)
     ax.set_title("time-varying mesh stiffness (transverse line of action)")
     ax.legend(fontsize=8)
     return fig

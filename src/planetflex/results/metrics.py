@@ -71,6 +71,23 @@ def load_sharing_coefficient(loads: ArrayLike, axis: int = -1) -> FloatArray:
     return np.asarray(out, dtype=float)
 
 
+#: K_gamma statistics (run summary, load-sharing figure) skip the samples whose mean mesh
+#: load is below this share of its peak: from rest the first milliseconds carry a few per cent
+#: of the load, where Np max F / sum F says nothing about sharing
+LOADED_SHARE = 0.05
+
+
+def loaded_samples(ds: xr.Dataset, mesh: str) -> NDArray[np.bool_]:
+    """Samples whose mean ``mesh_load`` of ``mesh`` over the planets is at least
+    :data:`LOADED_SHARE` of its peak (the samples K_gamma statistics use)."""
+    load = np.asarray(ds["mesh_load"].sel(mesh=mesh).values, dtype=float)
+    if not load.size:
+        return np.zeros(load.shape[:1], dtype=bool)
+    mean = load.mean(axis=1)
+    with np.errstate(invalid="ignore"):
+        return np.asarray(mean >= LOADED_SHARE * np.nanmax(mean), dtype=bool)
+
+
 def load_sharing(ds: xr.Dataset, mesh: str | None = "ring_planet") -> xr.DataArray:
     """K_gamma over the samples (Eq. 36) from ``mesh_load`` (sum of all slice loads of a mesh).
 

@@ -42,6 +42,7 @@ from planetflex.config.model import Config
 from planetflex.errors import InputError
 from planetflex.gearmesh.vectors import ring_planet_vectors, sun_planet_vectors
 from planetflex.gears.geometry import StageGeometry, stage_geometry
+from planetflex.gears.tvms import SinglePairCurve
 from planetflex.solve.contract import DynamicProblem, MeshModel
 from planetflex.system.assembly import (
     ComponentDamping,
@@ -247,11 +248,33 @@ def lpm_mesh(cfg: Config, geom: StageGeometry) -> Callable[[DofMap], MeshModel]:
     return factory
 
 
+_CURVES: dict[tuple[str, str, str | None], object] = {}
+
+
+def pair_curve(geom: StageGeometry, mesh: str, cfg: Config, ring_foundation: str | None
+               ) -> SinglePairCurve:
+    """The single-pair stiffness curve of ``mesh`` (:func:`planetflex.gears.tvms.
+    single_pair_curve`), remembered for the last few gear inputs: it depends on
+    ``cfg.gears`` alone, and studies and checks assemble the same gears many times with other
+    supports or loads (its arrays are shared read-only)."""
+    from planetflex.gears.tvms import single_pair_curve
+
+    key = (cfg.gears.model_dump_json(), mesh, ring_foundation)
+    hit = _CURVES.get(key)
+    if hit is None:
+        hit = single_pair_curve(geom, mesh, cfg.gears, ring_foundation=ring_foundation)
+        for arr in (hit.s, hit.stiffness, hit.radius_a, hit.radius_b, *hit.parts.values()):
+            arr.setflags(write=False)
+        if len(_CURVES) >= 16:
+            _CURVES.pop(next(iter(_CURVES)))
+        _CURVES[key] = hit
+    return hit  # type: ignore[return-value]
+
+
 def rm_mesh(cfg: Config, geom: StageGeometry) -> Callable[[DofMap], MeshModel]:
     """Factory of the RM's multi-tooth mesh process (issue 4) on a DOF map."""
     from planetflex.gearmesh.engagement import Engagement
     from planetflex.gearmesh.model import GearMeshModel, MeshDofs, tvms_stiffness
-    from planetflex.gears.tvms import single_pair_curve
 
     def factory(dm: DofMap) -> MeshModel:
         slices = cfg.gears.stiffness.slices
@@ -273,9 +296,8 @@ def rm_mesh(cfg: Config, geom: StageGeometry) -> Callable[[DofMap], MeshModel]:
                         ring_nodes=np.array([m.position for m in maps]),
                         sun_centre=np.asarray(sun.position, dtype=float))
         ring_foundation = "internal" if "centre" in dm.body("ring").component.nodes else None
-        curves = (single_pair_curve(geom, "sun_planet", cfg.gears),
-                  single_pair_curve(geom, "ring_planet", cfg.gears,
-                                    ring_foundation=ring_foundation))
+        curves = (pair_curve(geom, "sun_planet", cfg, None),
+                  pair_curve(geom, "ring_planet", cfg, ring_foundation))
         capacity = geom.planets * eng.slots * slices
         d = cfg.damping
         drive = GearMeshModel(eng, dofs, tvms_stiffness(curves, capacity),
