@@ -138,7 +138,7 @@ def _check_part(p: CondensedPart) -> CondensedPart:
     return p
 
 
-def _cached(directory: Path, key: str, part: Part) -> CondensedPart | None:
+def _cached(directory: Path, key: str, part: Part, warn: bool = True) -> CondensedPart | None:
     """The cached part, or None (absent; or corrupted, with a warning: it is rebuilt)."""
     try:
         hit = cache.load(directory, key)
@@ -146,8 +146,9 @@ def _cached(directory: Path, key: str, part: Part) -> CondensedPart | None:
     except (cache.CorruptEntry, KeyError, TypeError, ValueError) as exc:
         why = str(exc) if isinstance(exc, cache.CorruptEntry) else \
             f"its metadata is incomplete ({type(exc).__name__}: {exc})"
-        log.warning("the FE cache entry of the %s (%s) is corrupted: %s; rebuilding it", part,
-                    directory / f"{key}.npz", why)
+        if warn:
+            log.warning("the FE cache entry of the %s in %s is corrupted (%s); rebuilding it",
+                        part, directory, why)
         return None
 
 
@@ -182,7 +183,7 @@ def condensed_part(cfg: Config, part: Part, phi1: float | None = None,
         return hit
     with cache.building(directory, key, on_wait=lambda: log.info(
             "%s: waiting for another process that builds the same FE cache entry", part)):
-        hit = _cached(directory, key, part)          # built by the process we waited for
+        hit = _cached(directory, key, part, warn=False)   # built by the one we waited for
         if hit is not None:
             return hit
         cp = _build(cfg, part, phi1, model)
