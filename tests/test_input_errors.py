@@ -158,3 +158,15 @@ def test_lumped_inputs_are_for_modes(capsys: pytest.CaptureFixture[str]) -> None
         assert "is for 'planetflex modes'" in err
     code, _ = _run(capsys, ["check", str(ex)])
     assert code == 0
+
+
+def test_docs_input_lists_every_key_with_its_range() -> None:
+    # docs/input.md holds the table the input models generate (regenerate it with
+    # planetflex.config.io.key_table when a key changes)
+    from planetflex.config.io import key_table
+
+    doc = (Path(__file__).parent.parent / "docs" / "input.md").read_text()
+    rows = key_table()
+    assert len(rows) > 200
+    missing = [r for r in rows if r not in doc]
+    assert not missing, missing[:5]

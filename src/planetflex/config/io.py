@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import os
 import tomllib
+import types
+import typing
 from pathlib import Path
 from typing import Any
 
@@ -192,6 +194,54 @@ def first_sentence(doc: str) -> str:
                 para.count("(", 0, i) == para.count(")", 0, i):
             return para[:i + 1]
     return para
+
+
+def _type_name(ann: Any) -> str:
+    """``float``, ``float or none``, ``list of float``, ``'rfcdm', 'rm' or 'lpm'``."""
+    origin, args = typing.get_origin(ann), typing.get_args(ann)
+    if origin is typing.Annotated:
+        return _type_name(args[0])
+    if origin is typing.Literal:
+        return " / ".join(repr(a) for a in args)
+    if origin is list:
+        return f"list of {_type_name(args[0])}"
+    if args and origin in (typing.Union, types.UnionType):
+        return " or ".join("none" if a is type(None) else _type_name(a) for a in args)
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return f"table ({ann.__name__})"
+    return getattr(ann, "__name__", str(ann))
+
+
+def key_table(model: type[BaseModel] = Config, prefix: str = "",
+              instance: BaseModel | None = None) -> list[str]:
+    """Markdown rows ``| key | type | default | range | meaning |`` of every key, defaults as
+    in the embedded default input (docs/input.md holds this table; a test keeps the two
+    equal)."""
+    if instance is None and not prefix:
+        instance = load_config(None)
+    rows: list[str] = []
+    for name, info in model.model_fields.items():
+        key = f"{prefix}{name}"
+        value = getattr(instance, name) if instance is not None else None
+        sub = [a for a in (info.annotation, *typing.get_args(info.annotation))
+               if isinstance(a, type) and issubclass(a, BaseModel)]
+        if sub and typing.get_origin(info.annotation) is not list:
+            rows.extend(key_table(sub[0], f"{key}.",
+                                  value if isinstance(value, BaseModel) else None))
+            continue
+        if instance is not None:
+            shown = "" if value is None else (f"{len(value)} entries"
+                                              if isinstance(value, list) and len(value) > 4
+                                              else _toml_value(value))
+        elif info.is_required():
+            shown = "required"
+        else:
+            d = info.get_default(call_default_factory=True)
+            shown = "" if d is None or isinstance(d, BaseModel) else _toml_value(d)
+        desc = (info.description or "").replace("|", "/")
+        rows.append(f"| `{key}` | {_type_name(info.annotation)} | {shown.replace('|', '/')} "
+                    f"| {field_range(info) or '-'} | {desc} |")
+    return rows
 
 
 def config_to_toml(cfg: Config) -> str:
