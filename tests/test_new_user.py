@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 import logging
 import math
 from pathlib import Path
@@ -49,11 +48,10 @@ def test_load_sharing_figure_and_table_give_one_start_up_maximum(
     # the run table said 1.825 for the start-up K_gamma, the figure's legend 2.18: the table
     # skips samples carrying under 5 % of the peak mesh load (from rest the first
     # milliseconds, where max/mean says nothing about sharing), the legend did not
-    from synthetic_results import make_dataset
-
     from planetflex.cli.run_cmd import summary
     from planetflex.plots import run_plots
     from planetflex.results import metrics
+    from synthetic_results import make_dataset
 
     ds = make_dataset(n=400, dt=1e-3)
     load = ds.mesh_load.values.copy()
@@ -179,7 +177,7 @@ def _write(text: str) -> Path:
     import tempfile
 
     fd, name = tempfile.mkstemp(suffix=".toml")
-    with io.open(fd, "w", encoding="utf-8") as fh:
+    with open(fd, "w", encoding="utf-8") as fh:
         fh.write(text)
     return Path(name)
 
