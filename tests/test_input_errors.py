@@ -170,3 +170,15 @@ def test_docs_input_lists_every_key_with_its_range() -> None:
     assert len(rows) > 200
     missing = [r for r in rows if r not in doc]
     assert not missing, missing[:5]
+
+
+def test_a_step_map_that_overflows_is_refused(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    # found by the property test: a carrier of 1e-6 kg m^2 polar inertia puts the highest
+    # mode at 27 MHz; the 2^N exponential overflowed and the stability guard's eigvals raised
+    # LinAlgError (a traceback); now one line naming solver.dt and the mode
+    p = tmp_path / "light.toml"
+    p.write_text("[rigid.carrier]\ninertia_axial = 1e-06\n")
+    code, err = _run(capsys, ["check", str(p)])
+    assert code == 2 and err.count("\n") == 1, err
+    assert "solver.dt = 3e-05: the pim step map of the constant part is not finite" in err

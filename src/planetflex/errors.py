@@ -30,11 +30,12 @@ class DesignError(InputError):
     """A gear design that cannot work (assembly condition, contact ratio < 1, ...)."""
 
 
-class OutputError(PlanetflexError):
+class OutputError(PlanetflexError, OSError):
     """An output that cannot be written: an unwritable or locked ``--out``, a full disk.
 
     Exit code 2, like bad input: the user changes ``--out`` or frees space. The message says
-    which file and whether its previous version is intact.
+    which file and whether its previous version is intact. An OSError too, so callers that
+    handle a failed write as one keep doing so.
     """
 
     exit_code = 2

@@ -266,7 +266,29 @@ def make_integrator(problem: Any, cfg: Config, integrator: str | None = None) ->
                          "must be one of pim, newmark, hht")
     alpha = cfg.solver.hht_alpha if scheme == "hht" else 0.0
     settings = IntegratorSettings.from_config(cfg.solver, hht_alpha=alpha)
-    return PIM(problem, settings) if scheme == "pim" else Newmark(problem, settings)
+    with np.errstate(over="ignore", invalid="ignore"):   # a non-finite map is refused below
+        ig = PIM(problem, settings) if scheme == "pim" else Newmark(problem, settings)
+    prop = ig.propagator
+    if not all(np.all(np.isfinite(a)) for a in (prop.T, prop.Cs, prop.Ce)):
+        b = ig.basis
+        top = float(np.max(b.omega))
+        raise InputError("solver.dt", cfg.solver.dt,
+                         f"the {scheme} step map of the constant part is not finite: its "
+                         f"highest mode ({top / (2 * math.pi):.4g} Hz, omega*dt = "
+                         f"{top * cfg.solver.dt:.3g}, mostly {_mode_owner(problem, b)}) is "
+                         "far beyond any the run resolves; a mass or inertia is too small or "
+                         "a spring too stiff for the others (or lower solver.dt)")
+    return ig
+
+
+def _mode_owner(problem: Any, basis: Any) -> str:
+    """The coordinate with the largest kinetic energy share of the highest mode."""
+    j = int(np.argmax(basis.omega))
+    phi = basis.Phi[:, j]
+    share = phi * (problem.M @ phi)
+    names = getattr(problem, "dof_names", None) or []
+    i = int(np.argmax(np.abs(share)))
+    return str(names[i]) if i < len(names) else f"coordinate {i}"
 
 
 def run_dynamics(cfg: Config, model: str | None = None, *, profile: str | None = None,
