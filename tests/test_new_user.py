@@ -111,7 +111,8 @@ def test_cli_options_are_validated_as_the_input_file(
 def test_hht_default_damps_the_high_modes_as_hilber_hughes_taylor() -> None:
     # HHT with its default alpha = 0 was Newmark. The default -0.05 gives the spectral radius
     # (1 + alpha) / (1 - alpha) = 0.90476 for omega dt -> infinity (Hilber, Hughes & Taylor
-    # 1977, Eq. 3.14's limit), Newmark 1; the integrator names follow solver.integrator
+    # 1977, the high-frequency limit of their amplification matrix), Newmark 1; the scheme
+    # names follow solver.integrator
     from planetflex.solve.constant_part import modal_basis
     from planetflex.solve.driver import make_integrator
     from planetflex.solve.newmark import newmark_propagator
@@ -183,9 +184,8 @@ def _write(text: str) -> Path:
 
 
 def test_default_hht_is_not_newmark_on_a_run() -> None:
-    # a closed-form check of the scheme choice on a damped oscillator: HHT's numerical
-    # damping ratio at omega dt = 1 is about -alpha/2 * (omega dt)... measured, not assumed:
-    # the two schemes differ on the same problem
+    # with the defaults, "hht" and "newmark" are different schemes on the same problem (they
+    # were identical: alpha defaulted to 0)
     from planetflex.solve.driver import make_integrator
     from test_integrators_problems import rolling_problem
 
