@@ -14,22 +14,29 @@ so a violation is a one-line input error naming the key.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from planetflex.config.base import Strict, fail
+from planetflex.config.base import (
+    MAX_ENTRIES,
+    MAX_INERTIA,
+    MAX_LENGTH,
+    MAX_STIFFNESS,
+    Strict,
+    fail,
+)
 
 
 class Spring6(Strict):
     """A 6-DOF diagonal spring (x, y, z translations, rotations about x, y, z)."""
 
-    kx: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N/m")
-    ky: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N/m")
-    kz: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N/m")
-    ktx: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N*m/rad")
-    kty: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N*m/rad")
-    ktz: float = Field(0.0, ge=0.0, allow_inf_nan=False, description="N*m/rad")
+    kx: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N/m")
+    ky: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N/m")
+    kz: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N/m")
+    ktx: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N*m/rad")
+    kty: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N*m/rad")
+    ktz: float = Field(0.0, ge=0.0, le=MAX_STIFFNESS, description="N*m/rad")
 
     def diagonal(self) -> tuple[float, float, float, float, float, float]:
         """(kx, ky, kz, ktx, kty, ktz)."""
@@ -60,10 +67,11 @@ class Bearings(Strict):
     spline: Spring6 = Spring6(kx=1e8, ky=1e8, kz=1e8, ktx=1e8, kty=1e8)
     ring_hole: Spring6 = Spring6(kx=1e9, ky=1e9, kz=1e9, ktx=1e9, kty=1e9, ktz=1e9)
     ring_holes: int = Field(20, ge=1, le=400, description="number of ring holes (supports)")
-    disabled_ring_holes: list[int] = Field(default_factory=list, description=(
+    disabled_ring_holes: list[int] = Field(default_factory=list, max_length=400, description=(
         "ring holes (1-based, counter-clockwise from +X) left unsupported, as in the "
         "paper's Table 6 cases"))
-    ring_hole_scale: list[float] = Field(default_factory=list, description=(
+    ring_hole_scale: list[Annotated[float, Field(ge=0.0, le=1000.0)]] = Field(
+        default_factory=list, max_length=400, description=(
         "per-hole factor on the ring_hole stiffness, hole 1 first (empty = all 1.0; else one "
         "entry >= 0 per hole; 0 = hole unsupported), as in the paper's Table 6 cases"))
 
@@ -90,6 +98,12 @@ class Bearings(Strict):
         return self
 
 
+#: sun-shaft beam nodes: at most this many (each is a 6-DOF node of the system)
+MAX_SHAFT_NODES = 200
+#: sun-shaft beam elements: at least this long [m]
+MIN_SHAFT_ELEMENT = 1e-3
+
+
 class Shaft(Strict):
     """Sun shaft: hollow circular Timoshenko beam along +Z from the sun to the spline.
 
@@ -100,12 +114,12 @@ class Shaft(Strict):
 
     node_z: list[float] = Field(
         default_factory=lambda: [0.0, 0.15, 0.3, 0.45, 0.6, 0.75, 0.9, 1.05, 1.2, 1.35],
-        description="node positions along +Z [m], strictly increasing (10 nodes by default)")
-    outer_diameter: float = Field(0.30, gt=0, allow_inf_nan=False,
-                                  description="shaft outer diameter [m]")
-    inner_diameter: float = Field(0.0, ge=0, allow_inf_nan=False,
-                                  description="shaft bore diameter [m]")
-    sun_node: int = Field(1, ge=1, description=(
+        min_length=2, max_length=MAX_SHAFT_NODES, description=(
+            "node positions along +Z [m], strictly increasing, at least 1 mm apart (10 nodes "
+            "by default)"))
+    outer_diameter: float = Field(0.30, gt=0, le=5.0, description="shaft outer diameter [m]")
+    inner_diameter: float = Field(0.0, ge=0, le=5.0, description="shaft bore diameter [m]")
+    sun_node: int = Field(1, ge=1, le=MAX_SHAFT_NODES, description=(
         "node (1-based) that carries the sun gear; its node_z must be 0 (the sun mid face)"))
 
     @model_validator(mode="after")
@@ -114,8 +128,14 @@ class Shaft(Strict):
         if len(z) < 2:
             raise fail("node_z", z, "must list at least 2 nodes")
         for i in range(1, len(z)):
+            if not (math.isfinite(z[i]) and abs(z[i]) <= MAX_LENGTH):
+                raise fail(f"node_z[{i}]", z[i], f"must be between {-MAX_LENGTH:g} and "
+                           f"{MAX_LENGTH:g} m")
             if z[i] <= z[i - 1]:
                 raise fail(f"node_z[{i}]", z[i], "must be greater than the previous node")
+            if z[i] - z[i - 1] < MIN_SHAFT_ELEMENT:
+                raise fail(f"node_z[{i}]", z[i], f"must be at least {MIN_SHAFT_ELEMENT:g} m "
+                           f"beyond the previous node ({z[i - 1]!r})")
         if self.sun_node > len(z):
             raise fail("sun_node", self.sun_node,
                        f"is outside the shaft: node_z lists {len(z)} nodes")
@@ -134,9 +154,9 @@ class Shaft(Strict):
 class Inertias(Strict):
     """Optional lumped inertias (rotor side on the carrier input, generator at the spline)."""
 
-    carrier_input: float = Field(0.0, ge=0, allow_inf_nan=False,
+    carrier_input: float = Field(0.0, ge=0, le=MAX_INERTIA,
                                  description="extra inertia on the carrier [kg*m^2]")
-    generator: float = Field(0.0, ge=0, allow_inf_nan=False, description=(
+    generator: float = Field(0.0, ge=0, le=MAX_INERTIA, description=(
         "generator inertia referred to the spline end [kg*m^2]"))
 
 
@@ -164,12 +184,12 @@ class Damping(Strict):
         "supports, shaft) gets at least this modal damping ratio (issue 10; 0 = off)"))
     component_ratio: float = Field(0.02, ge=0, lt=1, description=(
         "modal damping ratio of the elastic coordinates of components and supports"))
-    reference_frequency_hz: float = Field(300.0, gt=0, allow_inf_nan=False, description=(
+    reference_frequency_hz: float = Field(300.0, ge=0.1, le=1e5, description=(
         "frequency at which stiffness-proportional damping gives the stated ratios"))
     component_model: Literal["stiffness", "rayleigh", "modal"] = Field("stiffness", description=(
         "component damping: stiffness-proportional, Rayleigh, or modal"))
-    rayleigh_frequencies_hz: list[float] = Field(default_factory=lambda: [50.0, 1000.0],
-                                                 description=(
+    rayleigh_frequencies_hz: list[Annotated[float, Field(ge=0.01, le=1e5)]] = Field(
+        default_factory=lambda: [50.0, 1000.0], min_length=2, max_length=2, description=(
         "the two frequencies [Hz] at which Rayleigh damping equals component_ratio"))
     support_ratio: float = Field(0.02, ge=0, lt=1, description=(
         "damping ratio of bearings, ring-hole supports and the spline at the reference "
@@ -185,18 +205,29 @@ class Damping(Strict):
         return self
 
 
+#: largest accepted tooth flank error [m] (far beyond any real gear: a typing error in units)
+MAX_TOOTH_ERROR = 1e-3
+
+#: largest accepted pin skew or tilt [rad] (10 mrad: 5 mm over the 0.5 m face)
+MAX_PIN_ANGLE = 0.01
+
+
 class PinErrors(Strict):
-    """Planet pin position and angle errors (offsets in the planet bearing, DESIGN.md 3.2):
+    """Planet pin position and angle errors (offsets in the planet bearing, docs/system.md):
     the planet bearing spring carries F = K_b (u_planet - u_pin - e) in the planet frame."""
 
-    radial: list[float] = Field(default_factory=list, description="per planet [m]")
-    tangential: list[float] = Field(default_factory=list, description=(
+    radial: list[Annotated[float, Field(ge=-MAX_TOOTH_ERROR, le=MAX_TOOTH_ERROR)]] = Field(
+        default_factory=list, max_length=12, description="per planet [m]")
+    tangential: list[Annotated[float, Field(ge=-MAX_TOOTH_ERROR, le=MAX_TOOTH_ERROR)]] = Field(
+        default_factory=list, max_length=12, description=(
         "per planet [m], positive in the direction of carrier rotation"))
-    skew: list[float] = Field(default_factory=list, description=(
+    skew: list[Annotated[float, Field(ge=-MAX_PIN_ANGLE, le=MAX_PIN_ANGLE)]] = Field(
+        default_factory=list, max_length=12, description=(
         "per planet [rad]: rotation of the planet (its bore axis) relative to the pin about "
         "the planet's radial axis, right-handed, at zero bearing load (a pin skewed in its "
         "tangential-axial plane, as a twisting carrier skews it)"))
-    tilt: list[float] = Field(default_factory=list, description=(
+    tilt: list[Annotated[float, Field(ge=-MAX_PIN_ANGLE, le=MAX_PIN_ANGLE)]] = Field(
+        default_factory=list, max_length=12, description=(
         "per planet [rad]: the same about the planet's tangential axis (a pin leaning in "
         "its radial-axial plane)"))
 
@@ -207,12 +238,8 @@ def _check_errors(key: str, values: list[float]) -> None:
             raise fail(f"{key}[{j}]", v, f"must be finite with |e| <= {MAX_TOOTH_ERROR:g} m")
 
 
-#: largest accepted tooth flank error [m] (far beyond any real gear: a typing error in units)
-MAX_TOOTH_ERROR = 1e-3
-
-
 class ToothErrors(Strict):
-    """Per-tooth flank errors [m] along the flank normal (DESIGN.md 3.3), for the RM and
+    """Per-tooth flank errors [m] along the flank normal (docs/model.md), for the RM and
     RFCDM: ``e > 0`` is material missing on the loaded flank, a gap the mesh closes before
     that tooth carries load; ``e < 0`` excess material. Empty lists: no errors. A slice's gap
     is the sum of the errors of the two teeth in contact. Numbering (docs/model.md,
@@ -221,13 +248,16 @@ class ToothErrors(Strict):
     counter-clockwise from tooth 1, the one in its sun slot 1 at theta_c = 0.
     """
 
-    sun: list[float] = Field(default_factory=list, description=(
+    sun: list[float] = Field(default_factory=list, max_length=MAX_ENTRIES, description=(
         "per sun tooth (zs entries), the flank that meshes with the planets [m]"))
-    ring: list[float] = Field(default_factory=list, description=(
+    ring: list[float] = Field(default_factory=list, max_length=MAX_ENTRIES, description=(
         "per ring tooth (zr entries), the flank that meshes with the planets [m]"))
-    planet_sun_flank: list[list[float]] = Field(default_factory=list, description=(
-        "per planet, per planet tooth (Np lists of zp): the flank that meshes with the sun [m]"))
-    planet_ring_flank: list[list[float]] = Field(default_factory=list, description=(
+    planet_sun_flank: list[Annotated[list[float], Field(max_length=MAX_ENTRIES)]] = Field(
+        default_factory=list, max_length=12, description=(
+            "per planet, per planet tooth (Np lists of zp): the flank that meshes with the "
+            "sun [m]"))
+    planet_ring_flank: list[Annotated[list[float], Field(max_length=MAX_ENTRIES)]] = Field(
+        default_factory=list, max_length=12, description=(
         "per planet, per planet tooth (Np lists of zp): the flank that meshes with the "
         "ring [m]"))
 
@@ -261,7 +291,8 @@ class Rigid(Strict):
     vector).
     """
 
-    lpm_mesh_stiffness: Literal["tvms"] | list[float] = Field("tvms", description=(
+    lpm_mesh_stiffness: Literal["tvms"] | list[Annotated[float, Field(
+        gt=0.0, le=MAX_STIFFNESS)]] = Field("tvms", description=(
         "LPM mesh stiffness: 'tvms' (mean TVMS) or [k_sun_planet, k_ring_planet] in N/m "
         "along the flank normal"))
 
