@@ -46,7 +46,8 @@ def register(app: typer.Typer) -> None:
         plot: Path | None = typer.Option(None, "--plot", help="write the curves to FILE.png"),
         ring_foundation: str | None = typer.Option(
             None, "--ring-foundation",
-            help="ring tooth foundation: none (RFCDM) or internal (RM/LPM); default from "
+            help="ring tooth foundation: auto (local term of the ring-sector FE model), none "
+                 "or internal (Sainsot-type estimate); default from "
                  "gears.stiffness.ring_foundation"),
         periods: int = typer.Option(2, "--periods", help="mesh periods to sample (>= 2)"),
         points: int = typer.Option(180, "--points", help="samples per mesh period (>= 8)"),
@@ -56,8 +57,9 @@ def register(app: typer.Typer) -> None:
         key = mesh.strip().lower().replace("_", "-")
         if key not in _MESHES:
             raise InputError("--mesh", mesh, "must be sun-planet or ring-planet")
-        if ring_foundation is not None and ring_foundation not in ("none", "internal"):
-            raise InputError("--ring-foundation", ring_foundation, "must be none or internal")
+        if ring_foundation is not None and ring_foundation not in ("auto", "none", "internal"):
+            raise InputError("--ring-foundation", ring_foundation,
+                             "must be auto, none or internal")
         if periods < 2:
             raise InputError("--periods", periods, "must be an integer >= 2")
         if points < 8:
@@ -69,9 +71,15 @@ def register(app: typer.Typer) -> None:
         from planetflex.gears.tvms import mesh_stiffness_report
 
         stage = stage_geometry(cfg.gears)
+        rf = ring_foundation or cfg.gears.stiffness.ring_foundation
+        local = None
+        if rf == "auto" and _MESHES[key] == "ring_planet":
+            from planetflex.fe.sector import ring_local_foundation
+
+            local = ring_local_foundation(cfg)
         rep = mesh_stiffness_report(stage, _MESHES[key], cfg.gears,
                                     ring_foundation=ring_foundation, periods=periods,
-                                    points_per_period=points)
+                                    points_per_period=points, local_foundation=local)
         if plot is not None:
             from planetflex.plots.tvms_plots import plot_mesh_stiffness
 

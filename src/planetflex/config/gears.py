@@ -70,9 +70,10 @@ class Stiffness(Strict):
                               description="samples of the single-pair curve along the path")
     quadrature_points: int = Field(200, ge=10, le=10000,
                                    description="integration points along the tooth profile")
-    ring_foundation: Literal["none", "internal"] = Field("none", description=(
-        "ring-tooth foundation term: 'none' (RFCDM: the FE rim carries it) or 'internal' "
-        "(documented internal-gear term for the RM/LPM variants)"))
+    ring_foundation: Literal["auto", "none", "internal"] = Field("auto", description=(
+        "ring-tooth foundation term: 'auto' (the local foundation compliance from the "
+        "plane-strain ring-sector FE model, docs/stiffness.md 9), 'none' (no term) or "
+        "'internal' (the Sainsot-type internal-gear estimate, h_f = ring_rim_ratio)"))
     ring_rim_ratio: float = Field(1.2, gt=1.0, le=3.0, description=(
         "ring rim outer radius / ring root radius, h_f of the 'internal' ring foundation "
         "term (docs/stiffness.md)"))

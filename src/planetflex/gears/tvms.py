@@ -27,8 +27,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planetflex.config.gears import Gears
+from planetflex.gears.foundation import LocalFoundation, provided
 from planetflex.gears.geometry import GearMesh, StageGeometry
-from planetflex.gears.pem import PairCompliance, ToothModel, pair_compliance
+from planetflex.gears.pem import PairCompliance, ToothCompliance, ToothModel, pair_compliance
 from planetflex.gears.profile import tooth_profile
 
 FloatArray = NDArray[np.float64]
@@ -172,21 +173,26 @@ class TvmsEvaluator:
         return out
 
 
+RING_FOUNDATIONS = ("auto", "none", "internal")
+
+
 def tooth_models(stage: StageGeometry, mesh_name: str, gears: Gears | None = None, *,
                  ring_foundation: str | None = None, quadrature_points: int | None = None
                  ) -> tuple[ToothModel, ToothModel]:
     """PEM tooth models (gear a, gear b) of a mesh from the stage and the ``gears`` input.
 
     External teeth get the Sainsot foundation with h_f = r_f / r_bore; the ring gets
-    ``ring_foundation`` (default ``gears.stiffness.ring_foundation``): ``"none"`` (RFCDM) or
-    ``"internal"`` (RM/LPM, h_f = ``gears.stiffness.ring_rim_ratio``).
+    ``ring_foundation`` (default ``gears.stiffness.ring_foundation``): ``"internal"``
+    (the documented internal-gear term, h_f = ``gears.stiffness.ring_rim_ratio``), or no
+    foundation in the PEM for ``"none"`` and ``"auto"`` (``"auto"`` adds the ring-sector
+    model's local foundation term on top: :func:`ring_local_foundation`).
     """
     g = gears if gears is not None else Gears()
     st = g.stiffness
     nq = quadrature_points if quadrature_points is not None else st.quadrature_points
     rf = ring_foundation if ring_foundation is not None else st.ring_foundation
-    if rf not in ("none", "internal"):
-        raise ValueError(f"ring_foundation {rf!r}: expected 'none' or 'internal'")
+    if rf not in RING_FOUNDATIONS:
+        raise ValueError(f"ring_foundation {rf!r}: expected 'auto', 'none' or 'internal'")
     mesh = stage.mesh(mesh_name)
     E, nu = stage.material.youngs_modulus, stage.material.poisson_ratio
     models = []
@@ -210,6 +216,22 @@ def tooth_models(stage: StageGeometry, mesh_name: str, gears: Gears | None = Non
     return models[0], models[1]
 
 
+def ring_local_foundation(stage: StageGeometry, mesh_name: str, gears: Gears | None = None, *,
+                          ring_foundation: str | None = None,
+                          local_foundation: LocalFoundation | None = None
+                          ) -> LocalFoundation | None:
+    """The ring tooth's local foundation table for ``"auto"`` on the ring-planet mesh, None
+    otherwise: ``local_foundation`` when given, else the registered provider's
+    (:mod:`planetflex.gears.foundation`)."""
+    g = gears if gears is not None else Gears()
+    rf = ring_foundation if ring_foundation is not None else g.stiffness.ring_foundation
+    if rf != "auto" or not stage.mesh(mesh_name).internal:
+        return None
+    table = local_foundation if local_foundation is not None else provided(stage, g)
+    table.check_path(stage.mesh(mesh_name).path_length)
+    return table
+
+
 def _clamp_to_involute(model: ToothModel, r: FloatArray, mn: float) -> FloatArray:
     p = model.profile
     lo, hi = sorted((p.form_radius, p.tip_radius))
@@ -221,30 +243,42 @@ def _clamp_to_involute(model: ToothModel, r: FloatArray, mn: float) -> FloatArra
 
 
 def pair_on_path(mesh: GearMesh, tooth_a: ToothModel, tooth_b: ToothModel,
-                 s: ArrayLike) -> PairCompliance:
-    """PEM compliance of one pair at path positions ``s`` (contact radii from the mesh)."""
-    ra, rb = mesh.contact_radii(np.asarray(s, dtype=float))
+                 s: ArrayLike, local: LocalFoundation | None = None) -> PairCompliance:
+    """PEM compliance of one pair at path positions ``s`` (contact radii from the mesh);
+    ``local`` (ring-planet, ``"auto"``) is gear a's foundation term along the path."""
+    s_arr = np.atleast_1d(np.asarray(s, dtype=float))
+    ra, rb = mesh.contact_radii(s_arr)
     mn = mesh.gear_a.normal_module
-    return pair_compliance(tooth_a, tooth_b, _clamp_to_involute(tooth_a, np.atleast_1d(ra), mn),
-                           _clamp_to_involute(tooth_b, np.atleast_1d(rb), mn))
+    pc = pair_compliance(tooth_a, tooth_b, _clamp_to_involute(tooth_a, np.atleast_1d(ra), mn),
+                         _clamp_to_involute(tooth_b, np.atleast_1d(rb), mn))
+    if local is None:
+        return pc
+    ta = pc.tooth_a
+    return PairCompliance(hertz=pc.hertz, tooth_b=pc.tooth_b, tooth_a=ToothCompliance(
+        radius=ta.radius, bending=ta.bending, shear=ta.shear, axial=ta.axial,
+        foundation=ta.foundation + local(s_arr)))
 
 
 def single_pair_curve(stage: StageGeometry, mesh_name: str, gears: Gears | None = None, *,
                       ring_foundation: str | None = None, table_points: int | None = None,
-                      quadrature_points: int | None = None) -> SinglePairCurve:
+                      quadrature_points: int | None = None,
+                      local_foundation: LocalFoundation | None = None) -> SinglePairCurve:
     """Tabulate the single-pair stiffness of ``mesh_name`` along its path of contact.
 
     Contacts that reach past a form circle by less than ``FORM_TOLERANCE * mn`` (the
     reference stage's ring tip reaches 0.068 mm below the planet's form circle) are evaluated
-    at the form circle.
+    at the form circle. With ``ring_foundation`` ``"auto"`` the ring tooth's foundation term
+    is the ring-sector table (``local_foundation``, or the registered provider's).
     """
     g = gears if gears is not None else Gears()
     n = table_points if table_points is not None else g.stiffness.table_points
     mesh = stage.mesh(mesh_name)
     ta, tb = tooth_models(stage, mesh_name, g, ring_foundation=ring_foundation,
                           quadrature_points=quadrature_points)
+    local = ring_local_foundation(stage, mesh_name, g, ring_foundation=ring_foundation,
+                                  local_foundation=local_foundation)
     s = np.linspace(0.0, mesh.path_length, n)
-    pc = pair_on_path(mesh, ta, tb, s)
+    pc = pair_on_path(mesh, ta, tb, s, local)
     parts = {"hertz": np.full(n, pc.hertz)}
     for tag, tc in (("a", pc.tooth_a), ("b", pc.tooth_b)):
         for term in ("bending", "shear", "axial", "foundation"):
@@ -283,7 +317,8 @@ def sliced_stiffness(curve: SinglePairCurve, u: ArrayLike, slices: int) -> Float
 def mesh_stiffness_curve(stage: StageGeometry, mesh_name: str, angles: ArrayLike,
                          gears: Gears | None = None, *, planet: int = 0,
                          slices: int | None = None, ring_foundation: str | None = None,
-                         curve: SinglePairCurve | None = None) -> FloatArray:
+                         curve: SinglePairCurve | None = None,
+                         local_foundation: LocalFoundation | None = None) -> FloatArray:
     """Mesh stiffness [N/m, transverse] of one planet's mesh over planet rotation ``angles``
     (rad, relative to the carrier, in the direction that advances contact; DESIGN.md 3.4).
 
@@ -293,7 +328,8 @@ def mesh_stiffness_curve(stage: StageGeometry, mesh_name: str, angles: ArrayLike
     g = gears if gears is not None else Gears()
     mesh = stage.mesh(mesh_name)
     if curve is None:
-        curve = single_pair_curve(stage, mesh_name, g, ring_foundation=ring_foundation)
+        curve = single_pair_curve(stage, mesh_name, g, ring_foundation=ring_foundation,
+                                  local_foundation=local_foundation)
     nk = slices if slices is not None else g.stiffness.slices
     u = slot_positions(angles, _phase(stage, mesh_name, planet), stage.planet.teeth,
                        slot_count(mesh), stage.planet.base_radius)
@@ -301,7 +337,8 @@ def mesh_stiffness_curve(stage: StageGeometry, mesh_name: str, angles: ArrayLike
 
 
 def mean_mesh_stiffness(stage: StageGeometry, mesh_name: str, gears: Gears | None = None, *,
-                        ring_foundation: str | None = None, points: int = 64) -> float:
+                        ring_foundation: str | None = None, points: int = 64,
+                        local_foundation: LocalFoundation | None = None) -> float:
     """Mean mesh stiffness over a mesh cycle [N/m, transverse] (used by the LPM).
 
     Exact for any slicing: every slice runs through the same single-pair curve once per base
@@ -311,9 +348,11 @@ def mean_mesh_stiffness(stage: StageGeometry, mesh_name: str, gears: Gears | Non
     g = gears if gears is not None else Gears()
     mesh = stage.mesh(mesh_name)
     ta, tb = tooth_models(stage, mesh_name, g, ring_foundation=ring_foundation)
+    local = ring_local_foundation(stage, mesh_name, g, ring_foundation=ring_foundation,
+                                  local_foundation=local_foundation)
     x, w = np.polynomial.legendre.leggauss(points)
     s = 0.5 * mesh.path_length * (x + 1.0)
-    k = pair_on_path(mesh, ta, tb, s).stiffness
+    k = pair_on_path(mesh, ta, tb, s, local).stiffness
     integral = 0.5 * mesh.path_length * float(np.sum(w * k))
     return stage.face_width * integral / mesh.base_pitch
 
@@ -360,14 +399,18 @@ class MeshStiffnessReport:
 
 def mesh_stiffness_report(stage: StageGeometry, mesh_name: str, gears: Gears | None = None, *,
                           ring_foundation: str | None = None, periods: int = 2,
-                          points_per_period: int = 180) -> MeshStiffnessReport:
+                          points_per_period: int = 180,
+                          local_foundation: LocalFoundation | None = None
+                          ) -> MeshStiffnessReport:
     """Mesh stiffness over ``periods`` mesh periods, single-pair curve and ISO comparison."""
     from planetflex.gears.iso6336 import mesh_iso_stiffness
 
     g = gears if gears is not None else Gears()
     rf = ring_foundation if ring_foundation is not None else g.stiffness.ring_foundation
     mesh = stage.mesh(mesh_name)
-    curve = single_pair_curve(stage, mesh_name, g, ring_foundation=rf)
+    local = ring_local_foundation(stage, mesh_name, g, ring_foundation=rf,
+                                  local_foundation=local_foundation)
+    curve = single_pair_curve(stage, mesh_name, g, ring_foundation=rf, local_foundation=local)
     period = 2.0 * math.pi / stage.planet.teeth
     n = periods * points_per_period
     angle = np.linspace(0.0, periods * period, n + 1)
@@ -376,7 +419,8 @@ def mesh_stiffness_report(stage: StageGeometry, mesh_name: str, gears: Gears | N
     b = stage.face_width
     return MeshStiffnessReport(
         mesh=mesh.name, ring_foundation=rf if mesh.internal else "n/a", angle=angle,
-        stiffness=k, mean=mean_mesh_stiffness(stage, mesh_name, g, ring_foundation=rf),
+        stiffness=k, mean=mean_mesh_stiffness(stage, mesh_name, g, ring_foundation=rf,
+                                              local_foundation=local),
         minimum=float(np.min(k)), maximum=float(np.max(k)), single_pair_max=curve.maximum * b,
         mesh_period=period, carrier_per_planet=stage.planet.teeth / stage.ring.teeth,
         curve=curve, contact_ratio_transverse=mesh.contact_ratio_transverse,
