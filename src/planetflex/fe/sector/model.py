@@ -112,12 +112,12 @@ def _dofs(nodes: IntArray) -> IntArray:
     return np.concatenate([2 * nodes, 2 * nodes + 1])
 
 
-def _held(mesh: TriMesh, boundary: str) -> IntArray:
+def held_dofs(mesh: TriMesh, boundary: str) -> IntArray:
     names = ("cut.high", "cut.low") if boundary == "clamped" else ("outer",)
     return _dofs(mesh.nodes_of(*names))
 
 
-def _rim_compliance(mesh: TriMesh, regions: list[str], held: IntArray, material: Material,
+def rim_compliance(mesh: TriMesh, regions: list[str], held: IntArray, material: Material,
                     master: FloatArray) -> FloatArray:
     """3 x 3 compliance D K^-1 D^T of the master (u_x, u_y, theta_z) on the root patch."""
     K = plane.stiffness(mesh.points, mesh.elements_of(*regions), material)
@@ -144,15 +144,15 @@ def sector_compliances(profile: ToothProfile, mesh_path: GearMesh, outer_radius:
     cases = [load_case(profile, float(x)) for x in r]
     F = np.column_stack([hertz_load(mesh, c, a_h) for c in cases])
     Msec = np.column_stack([section_measure(mesh, c, st.section_points) for c in cases])
-    held = _held(mesh, st.boundary)
+    held = held_dofs(mesh, st.boundary)
     Ka = plane.stiffness(mesh.points, mesh.tris, material)
     Ua = plane.solve_fixed(Ka, held, F)
     Kb = plane.stiffness(mesh.points, mesh.elements_of("tooth.0"), material)
     Ub = plane.solve_fixed(Kb, _dofs(mesh.nodes_of("footprint.0")), F)
     master = np.array([0.0, profile.reference_radius])
     others = [n for n in mesh.regions if n != "tooth.0"]
-    Cc = _rim_compliance(mesh, others, held, material, master)
-    Cbare = _rim_compliance(mesh, ["rim"], held, material, master)
+    Cc = rim_compliance(mesh, others, held, material, master)
+    Cbare = rim_compliance(mesh, ["rim"], held, material, master)
     g = np.array([plane.lever(c.point, master, c.normal) for c in cases])
     a = np.einsum("ij,ij->j", Msec, Ua)
     b = np.einsum("ij,ij->j", Msec, Ub)
