@@ -125,11 +125,12 @@ def slab(factor: float, layers: int, teeth: int) -> None:
                      layers=layers)
     print(f"slab: r = {r * 1e3:.2f} mm, {teeth} teeth, size factor {factor}, {layers} layers, "
           f"2D {res.dofs_2d} DOFs, 3D {res.dofs_3d} DOFs, {time.perf_counter() - t0:.0f} s")
-    print("| compliance | plane strain | 3D slab (face mean) | 3D / plane strain |")
-    print("|---|---|---|---|")
+    print("| compliance | plane strain | 3D slab (face mean) | plane stress | "
+          "3D / plane strain |")
+    print("|---|---|---|---|---|")
     for k in res.plane:
         print(f"| {k} | {res.plane[k] * U:.3f} | {res.slab[k] * U:.3f} | "
-              f"{res.slab[k] / res.plane[k]:.4f} |")
+              f"{res.plane_stress[k] * U:.3f} | {res.slab[k] / res.plane[k]:.4f} |")
 
 
 def stiffness() -> None:

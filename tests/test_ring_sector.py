@@ -80,9 +80,9 @@ def _annulus(a: float, b: float, h: float):
 def test_plane_stiffness_equals_scikit_fem_stock_form():
     """Gradient-pair assembly = skfem's linear_elasticity on ElementVector(ElementTriP2) with
     the same (3D) Lame constants, i.e. plane strain (to round-off, 1e-12 of the norm)."""
+    from scipy.spatial import cKDTree
     from skfem import Basis, ElementTriP2, ElementVector, MeshTri2, asm
     from skfem.models.elasticity import linear_elasticity
-    from scipy.spatial import cKDTree
 
     m = _annulus(0.5, 1.0, 0.3)
     K = plane.stiffness(m.points, m.tris, STEEL).toarray()
@@ -239,3 +239,77 @@ def test_cut_faces_do_not_change_the_local_term(table, profile, stage):
         assert np.abs(t.sector / table.sector - 1).min() > 0.05
         assert np.abs(t.rim / table.rim - 1).min() > 0.10
         assert (np.abs(t.local - table.local) / table.sector).max() < 1e-2, st
+
+
+def test_point_values_reproduce_linear_fields(table):
+    """Point evaluation inverts the curved (isoparametric) elements: a linear field given at
+    the nodes is returned exactly (1e-12) at points anywhere in the mesh, 2D and 3D."""
+    from planetflex.fe.sector.slab import tet_point_matrix
+
+    with gmsh_session("box") as g:
+        g.model.occ.addBox(0, 0, 0, 1.0, 0.5, 0.3)
+        g.model.occ.synchronize()
+        g.option.setNumber("Mesh.MeshSizeMax", 0.2)
+        g.option.setNumber("Mesh.ElementOrder", 2)
+        g.model.mesh.generate(3)
+        _, xyz, _ = g.model.mesh.getNodes()
+        tags, _, nodes = g.model.mesh.getElements(3)
+        pts = np.asarray(xyz).reshape(-1, 3)
+        from planetflex.fe.femesh import _to_vtk_order
+        tets = _to_vtk_order(pts, np.asarray(nodes[0], dtype=np.int64).reshape(-1, 10) - 1)
+    rng = np.random.default_rng(1)
+    x = rng.uniform([0, 0, 0], [1.0, 0.5, 0.3], size=(20, 3))
+    A = np.array([[1.0, 2.0, -1.0], [0.5, -3.0, 2.0], [4.0, 1.0, 1.0]])
+    u = (pts @ A.T).ravel()
+    np.testing.assert_allclose(tet_point_matrix(pts, tets, x) @ u, (x @ A.T).ravel(),
+                               atol=1e-12)
+    m = _annulus(0.5, 1.0, 0.2)             # curved P2 triangles on the arcs
+    r = rng.uniform(0.5, 1.0, 20)
+    t = rng.uniform(0.0, 0.5 * math.pi, 20)
+    x2 = np.column_stack([r * np.cos(t), r * np.sin(t)])
+    inside = np.hypot(x2[:, 0], x2[:, 1])
+    x2 = x2[(inside > 0.51) & (inside < 0.99)]
+    B = np.array([[1.0, -2.0], [3.0, 0.5]])
+    np.testing.assert_allclose(plane.point_matrix(m.points, m.tris, x2) @ (m.points @ B.T).ravel(),
+                               (x2 @ B.T).ravel(), atol=1e-12)
+
+
+def test_rigid_fit_is_exact_for_rigid_motion(table):
+    """The root-patch fit (distributing coupling, in-plane) returns a rigid motion exactly
+    and its weights sum to the patch length (one circular pitch at the root circle)."""
+    from planetflex.fe.sector.geometry import SectorGeometry, sector_mesh
+    from planetflex.fe.sector.model import base_sizes
+
+    g = Gears()
+    st = stage_geometry(g)
+    prof = tooth_profile(st.ring, g.rack, g.ring_cutter)
+    mesh = sector_mesh(SectorGeometry(prof, 3, OUTER, (float(table.radius[4]),)),
+                       base_sizes(g.normal_module, 0.02 * g.normal_module).scaled(4.0))
+    nodes, w = plane.edge_weights(mesh.points, mesh.edges_of("footprint.0", "land.0"))
+    assert w.sum() == pytest.approx(2 * math.pi * prof.root_radius / prof.teeth, rel=1e-6)
+    M = np.array([0.0, prof.reference_radius])
+    D = plane.rigid_fit(mesh.points, nodes, w, M)
+    u0, th = np.array([1e-3, -2e-3]), 3e-4
+    r = mesh.points - M
+    u = (u0[None, :] + th * np.column_stack([-r[:, 1], r[:, 0]])).ravel()
+    np.testing.assert_allclose(D @ u, [u0[0], u0[1], th], rtol=1e-10)
+
+
+@pytest.mark.slow
+def test_slab_lies_between_plane_strain_and_plane_stress(table, profile):
+    """3D slab of a 5-tooth sector over the 0.5 m face width (half model, 4 graded layers,
+    mid path): the face-averaged compliances lie between plane strain and plane stress, near
+    plane strain. Measured 3D / plane strain: sector 1.021, tooth 1.003, rim 1.039 (8 layers:
+    1.022, 1.004, 1.037; 7 teeth: 1.025, 1.003, 1.040), local term 0.97-1.03."""
+    from planetflex.fe.sector.geometry import SectorGeometry
+    from planetflex.fe.sector.model import base_sizes
+    from planetflex.fe.sector.slab import slab_check
+
+    g = Gears()
+    res = slab_check(SectorGeometry(profile, 5, OUTER, (float(table.radius[4]),)),
+                     base_sizes(g.normal_module, 0.02 * g.normal_module).scaled(4.0), STEEL,
+                     g.face_width, layers=4)
+    for k in ("sector", "tooth", "rim"):
+        assert res.plane[k] < res.slab[k] < res.plane_stress[k], k
+    assert res.slab["sector"] / res.plane["sector"] - 1 < 0.04
+    assert abs(res.slab["local"] / res.plane["local"] - 1) < 0.08

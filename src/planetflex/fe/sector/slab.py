@@ -48,11 +48,14 @@ IntArray = NDArray[np.int64]
 
 @dataclass(frozen=True)
 class SlabResult:
-    """Plane-strain and 3D compliances [m^2/N per unit width] at one contact point."""
+    """Plane-strain, 3D and plane-stress compliances [m^2/N per unit width] at one contact
+    point (plane stress: the same 2D model with E (1 + 2 nu)/(1 + nu)^2 and nu/(1 + nu), the
+    thin-slab limit that bounds the 3D face mean from above as plane strain does from below)."""
 
     radius: float
     plane: dict[str, float]
     slab: dict[str, float]
+    plane_stress: dict[str, float]
     dofs_2d: int
     dofs_3d: int
 
@@ -211,8 +214,9 @@ def _section_3d(s: _Slab, case: LoadCase, half_width: float, heights: list[float
     xg, wg = np.polynomial.legendre.leggauss(chord_points)
     zg, zw = np.polynomial.legendre.leggauss(4)
     z0 = np.concatenate([[0.0], np.asarray(heights)]) * half_width
-    zs = np.concatenate([0.5 * (b - a) * zg + 0.5 * (a + b) for a, b in zip(z0[:-1], z0[1:])])
-    wz = np.concatenate([0.5 * (b - a) * zw for a, b in zip(z0[:-1], z0[1:])])
+    pairs = list(zip(z0[:-1], z0[1:], strict=True))
+    zs = np.concatenate([0.5 * (b - a) * zg + 0.5 * (a + b) for a, b in pairs])
+    wz = np.concatenate([0.5 * (b - a) * zw for a, b in pairs])
     x0 = case.point[0]
     X = np.array([[x * x0, case.point[1], z] for z in zs for x in xg])
     w = np.array([wx * x0 * wzz for wzz in wz for wx in wg])
@@ -298,7 +302,10 @@ def slab_check(geom: SectorGeometry, sizes: SectorSizes, material: Material,
     case = load_case(geom.profile, geom.load_radii[0])
     master = np.array([0.0, geom.profile.reference_radius])
     p2 = _plane_compliances(s.base, case, master, material, chord_points)
+    E, nu = material.youngs_modulus, material.poisson_ratio
+    stress = Material(E * (1 + 2 * nu) / (1 + nu) ** 2, nu / (1 + nu), material.density)
+    p1 = _plane_compliances(s.base, case, master, stress, chord_points)
     p3 = _slab_compliances(s, case, master, material, half, heights, chord_points)
-    return SlabResult(radius=float(geom.load_radii[0]), plane=p2, slab=p3,
+    return SlabResult(radius=float(geom.load_radii[0]), plane=p2, slab=p3, plane_stress=p1,
                       dofs_2d=2 * s.base.points.shape[0], dofs_3d=3 * s.points.shape[0])
 
