@@ -153,3 +153,21 @@ def test_cli_accepts_auto(capsys):
     code = main(["tvms", "--mesh", "ring-planet", "--ring-foundation", "soft"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "must be auto, none or internal" in err[0]
+
+
+def test_table_interpolant_reproduces_polynomials_up_to_its_degree():
+    """The Chebyshev interpolant through n nodes is exact for polynomials of degree n - 1
+    (1e-12 of the range) and spectrally close for a smooth non-polynomial (1/(1 + x) on the
+    path, x = s / L: measured 5.2e-7 of its range with 9 nodes; bound 2e-6)."""
+    L = 0.1
+    n = 9
+    s = 0.5 * L * (1.0 - np.cos(np.pi * (np.arange(n) + 0.5) / n))
+    x = np.linspace(0.0, L, 101)
+    poly = np.polynomial.Polynomial(np.arange(1.0, n + 1.0) * (-1.0) ** np.arange(n))
+    f = LocalFoundation(s=s, compliance=poly(s / L), path_length=L)
+    np.testing.assert_allclose(f(x), poly(x / L), atol=1e-12 * np.ptp(poly(x / L)))
+    g = LocalFoundation(s=s, compliance=1.0 / (1.0 + s / L), path_length=L)
+    exact = 1.0 / (1.0 + x / L)
+    assert np.abs(g(x) - exact).max() < 2e-6 * np.ptp(exact)
+    with pytest.raises(ValueError, match="Chebyshev-Gauss"):
+        LocalFoundation(s=np.linspace(0.0, L, n), compliance=np.ones(n), path_length=L)

@@ -143,20 +143,29 @@ def _strip(w: float, length: float, y0: float, h: float):
                                                        "flank.0": [c[1], c[2]]})
 
 
-def test_section_measure_of_a_cantilever_against_timoshenko():
-    """A 40 mm strip clamped at y = 0, a 1 mm Hertzian strip load on its side at 300 mm:
-    the rigid fit of the section through the load = Timoshenko's plane-strain deflection.
-    Measured: FE / closed form - 1 = -0.48 % (the rigid clamp restrains the root warping)."""
+@pytest.mark.parametrize("beta_deg", [0.0, 30.0, 60.0])
+def test_section_measure_of_a_cantilever_against_timoshenko(beta_deg):
+    """A 40 mm strip clamped at y = 0, a 1 mm Hertzian strip load on its side at 300 mm,
+    inclined by beta towards the root (as on a tooth flank): the rigid fit of the section
+    through the load = the plane-strain Timoshenko beam with the load's moment about each
+    section, M = cos(beta) (y0 - y) - (w/2) sin(beta), shear 1.2 / (G A) (kappa = 5/6) and
+    compression (the PEM's integrals, gears/pem.py, with E' = E / (1 - nu^2)). Measured
+    FE / closed form - 1 = -0.48 %, -0.52 %, -0.64 % (the rigid clamp restrains the root
+    warping); bound 1.5 %."""
     w, length, y0 = 0.04, 0.4, 0.3
+    b = math.radians(beta_deg)
     m = _strip(w, length, y0, 0.005)
-    case = LoadCase(radius=0.0, point=np.array([w / 2, y0]), normal=np.array([-1.0, 0.0]),
-                    tangent=np.array([0.0, 1.0]))
+    case = LoadCase(radius=0.0, point=np.array([w / 2, y0]),
+                    normal=np.array([-math.cos(b), -math.sin(b)]), tangent=np.array([0.0, 1.0]))
     root = m.nodes_of("footprint.0")
     u = plane.solve_fixed(plane.stiffness(m.points, m.tris, STEEL),
                           np.concatenate([2 * root, 2 * root + 1]), hertz_load(m, case, 1e-3))
     fe = section_measure(m, case, 48) @ u
-    Ep, G = E / (1 - NU ** 2), E / (2 * (1 + NU))
-    closed = y0 ** 3 / (3 * Ep * w ** 3 / 12) + y0 / (5 / 6 * G * w)
+    Ep, G, inertia = E / (1 - NU ** 2), E / (2 * (1 + NU)), w ** 3 / 12
+    y = np.linspace(0.0, y0, 20001)
+    moment = math.cos(b) * (y0 - y) - 0.5 * w * math.sin(b)
+    closed = np.trapezoid(moment ** 2, y) / (Ep * inertia) + \
+        1.2 * math.cos(b) ** 2 * y0 / (G * w) + math.sin(b) ** 2 * y0 / (Ep * w)
     assert fe / closed - 1 == pytest.approx(0.0, abs=1.5e-2)
 
 

@@ -17,8 +17,9 @@ Internal (ring) tooth: beta = alpha_op + theta_op, the load compresses it outwar
 its root (the same expressions follow from the moment of the load vector about each section).
 
 Foundation: Sainsot, Velex & Duverger (2004) for external teeth with h_f = r_f / r_int
-(r_int the bore radius). Internal teeth: ``"none"`` (RFCDM: the FE rim carries it) or
-``"internal"``, our documented approximation for the rigid-ring RM/LPM variants: Sainsot's
+(r_int the bore radius). Internal teeth: ``"none"`` (no term here; with
+``gears.stiffness.ring_foundation = "auto"`` :mod:`planetflex.gears.tvms` adds the ring-sector
+model's local term, docs/stiffness.md 9) or ``"internal"``, our documented estimate: Sainsot's
 expression evaluated with the ring tooth's own root geometry (theta_f, S_f = 2 r_f theta_f,
 u_f measured outwards from the load-line intersection to the root circle, load angle beta)
 and h_f = r_out / r_f, the rim's outer-to-root radius ratio (a thin rim tends to h_f -> 1 as

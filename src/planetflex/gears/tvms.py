@@ -14,8 +14,11 @@
   slices of k(s_k) B / Nk, with the slot positions u = R_bp mod(theta + gamma + 2 pi (l - 1)/zp,
   L 2 pi / zp) (Eqs. 18-23 as restated in DESIGN.md 3.4).
 
-All stiffnesses here are along the transverse line of action (ISO 6336 convention); use
-:func:`planetflex.gears.pem.normal_stiffness` for the flank normal.
+The ring tooth's foundation follows ``gears.stiffness.ring_foundation``: ``"auto"`` adds the
+local foundation compliance of the ring-sector FE model (:mod:`planetflex.gears.foundation`,
+docs/stiffness.md 9) to the PEM tooth, ``"none"`` nothing, ``"internal"`` the Sainsot-type
+estimate. All stiffnesses here are along the transverse line of action (ISO 6336
+convention); use :func:`planetflex.gears.pem.normal_stiffness` for the flank normal.
 """
 
 from __future__ import annotations
