@@ -54,6 +54,7 @@ def source_hash() -> str:
     return h.hexdigest()
 
 
+@functools.cache
 def _versions() -> dict[str, str]:
     out = {"format": str(FORMAT), "source": source_hash()}
     for dist in ("gmsh", "scikit-fem", "scipy", "numpy"):
