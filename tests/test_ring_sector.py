@@ -201,10 +201,8 @@ def test_clamped_tooth_against_the_pem(table, profile):
     ratio = table.tooth / _plane_strain_pem(profile, table.radius)
     assert np.all((ratio > 0.82) & (ratio < 0.92)), ratio
     assert ratio.max() / ratio.min() - 1 < 0.06
-    np.testing.assert_allclose(table.pem_tooth, ToothModel(profile, E, NU, "none").compliance(
-        table.radius).bending + ToothModel(profile, E, NU, "none").compliance(
-        table.radius).shear + ToothModel(profile, E, NU, "none").compliance(
-        table.radius).axial, rtol=1e-12)
+    pem = ToothModel(profile, E, NU, "none").compliance(table.radius)
+    np.testing.assert_allclose(table.pem_tooth, pem.bending + pem.shear + pem.axial, rtol=1e-12)
 
 
 def test_foundation_plus_rim_against_sainsot_and_the_local_term(table, profile):
@@ -221,7 +219,7 @@ def test_foundation_plus_rim_against_sainsot_and_the_local_term(table, profile):
     assert np.all((share > 0.02) & (share < 0.10)), share
 
 
-def test_mesh_convergence_of_the_three_compliances(table, profile, stage, tmp_path):
+def test_mesh_convergence_of_the_three_compliances(table, profile, stage):
     """Sizes x 4, x 2 and the default mesh: each compliance (and the local term, relative to
     the sector compliance it corrects) changes by less than 0.3 % from x 2 to the default
     (measured 0.17, 0.04, 0.20, 0.02 % for sector, tooth, rim, local) and by less than 1 %
