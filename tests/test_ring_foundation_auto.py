@@ -34,6 +34,7 @@ def cache(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def local(cache):
+    sector_cache._TABLES.clear()          # computed here, so that the entry is in ``cache``
     return sector_cache.local_foundation(Gears(), OUTER, cache)
 
 

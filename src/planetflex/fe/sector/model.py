@@ -28,7 +28,7 @@ face width, compliances [m^2/N] along the line of action:
 
 ``c`` keeps the unloaded teeth so that a and c have the same far field: the neighbours
 stiffen the sector's bending, which depends on the cut faces; with the bare rim that
-stiffening stays in a - b - c (docs/stiffness.md 9.3 gives both).
+stiffening stays in a - b - c (docs/stiffness.md 9.1 and 9.5 give both).
 """
 
 from __future__ import annotations
