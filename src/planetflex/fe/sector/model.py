@@ -113,12 +113,14 @@ def _dofs(nodes: IntArray) -> IntArray:
 
 
 def held_dofs(mesh: TriMesh, boundary: str) -> IntArray:
+    """DOFs held by the sector's boundary condition: both cut faces (``clamped``) or the
+    outer radius (``outer``)."""
     names = ("cut.high", "cut.low") if boundary == "clamped" else ("outer",)
     return _dofs(mesh.nodes_of(*names))
 
 
 def rim_compliance(mesh: TriMesh, regions: list[str], held: IntArray, material: Material,
-                    master: FloatArray) -> FloatArray:
+                   master: FloatArray) -> FloatArray:
     """3 x 3 compliance D K^-1 D^T of the master (u_x, u_y, theta_z) on the root patch."""
     K = plane.stiffness(mesh.points, mesh.elements_of(*regions), material)
     nodes, w = plane.edge_weights(mesh.points, mesh.edges_of("footprint.0", "land.0"))
