@@ -1,7 +1,9 @@
-"""Carrier FE, the disk cache, the component report and the pictures (issue 5), coarse mesh.
+"""Carrier FE, the disk cache, the component report and the pictures (issue 5), coarse mesh;
+the fitted carrier against paper Table 4 by mode family (issue 13).
 
 References: the full FE static solution (pins, paper Fig. 18), the full FE eigen-solution
-(Table 4 style report), closed-form geometry of the master positions.
+(Table 4 style report), closed-form geometry of the master positions, Tan et al. 2023
+Table 4 (free carrier, modes 1-10 by family).
 """
 
 from __future__ import annotations
@@ -15,11 +17,21 @@ import pytest
 from planetflex.config import load_config
 from planetflex.errors import InputError
 from planetflex.fe import cache
+from planetflex.fe.carrier_modes import carrier_table4
 from planetflex.fe.component import to_component
 from planetflex.fe.part import condense, condensed_part, full_model, part_key
 from planetflex.fe.report import component_modes, pin_deflection
 
 COARSE = {"fe.carrier.mesh.size": 0.16, "fe.carrier.mesh.seat_size": 0.08}
+#: f(coarse 0.16 / 0.08 m) / f(default 0.10 / 0.05 m) of each Table 4 row at the default
+#: (fitted) geometry, measured with benchmarks/bench_fe_tables.py (docs/fe.md "The fit")
+RATIO = {"1/2": 1.0370, "3/4": 1.0261, "5/6": 1.0306, "7": 1.0387, "8/9": 1.0360,
+         "10": 1.0348}
+#: Table 4 tolerance by row: mode 7 (torsion, sets the windup) 2 %, the others 3 %, except
+#: the two rows the fit does not reach (docs/fe.md "The fit"): the first pair, measured
+#: +5.24 %, and row 5/6, whose FE counterpart is the n = 3 pocket pair, measured +23.35 %
+TOLERANCE = {"1/2": (0.0, 0.06), "3/4": (-0.03, 0.03), "5/6": (0.20, 0.26), "7": (-0.02, 0.02),
+             "8/9": (-0.03, 0.03), "10": (-0.03, 0.03)}
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +57,11 @@ def test_pins_deflect_against_the_carrier_rotation_and_match_full_fe(pins) -> No
     assert np.ptp(t) < 0.05 * abs(t.mean())         # 5 equal pins, equal deflection
     a, b = np.asarray(pins["pins_cms"]), np.asarray(pins["pins_fe"])
     assert np.linalg.norm(a - b) <= 1e-6 * np.linalg.norm(b)
+    # pin skew: each pin leans about its radial axis, its downwind end (further from the
+    # fixed input) lagging, by the same angle on all five; condensed = full FE (as above)
+    tilt, tilt_fe = np.asarray(pins["tilt_cms"]), np.asarray(pins["tilt_fe"])
+    assert np.all(tilt > 0) and np.ptp(tilt) < 0.05 * tilt.mean()
+    np.testing.assert_allclose(tilt, tilt_fe, rtol=1e-5)
 
 
 def test_carrier_masters_and_component(cfg) -> None:  # noqa: ANN001
@@ -75,6 +92,11 @@ def test_cache_roundtrip_and_key(cfg) -> None:  # noqa: ANN001
     other = load_config(None, dict(COARSE, **{"fe.cache_dir": cfg.fe.cache_dir,
                                               "fe.cutoff_hz": 1500.0}))
     assert part_key(other, "carrier") != key
+    # every geometry field is in the key (the fitted defaults made new entries)
+    for field, value in (("plate_radius", 1.0), ("gap", 0.6), ("hub_length", 0.4)):
+        moved = load_config(None, dict(COARSE, **{"fe.cache_dir": cfg.fe.cache_dir,
+                                                  f"fe.carrier.geometry.{field}": value}))
+        assert part_key(moved, "carrier") != key
     (d / f"{key}.json").rename(d / "moved.json")        # incomplete entry -> miss
     assert cache.load(d, key) is None
     (d / "moved.json").rename(d / f"{key}.json")
@@ -117,3 +139,35 @@ def test_build_stages_are_logged(cfg, model, caplog) -> None:  # noqa: ANN001
         condensed_part(cfg, "carrier", use_cache=False, model=model)
     msgs = [r.getMessage() for r in caplog.records]
     assert msgs == [f"carrier: Craig-Bampton reduction of {model.K.shape[0]} DOFs"]
+
+
+def _table4_within(rows, ratio: dict[str, float]) -> list[float]:  # noqa: ANN001
+    """Every Table 4 row matched by family, its residual inside ``TOLERANCE``."""
+    out = []
+    for row in rows:
+        assert row.modes, f"no FE mode group of family {row.family} for modes {row.paper_modes}"
+        assert len(row.modes) == row.multiplicity
+        err = row.mean_hz / ratio[row.paper_modes] / row.paper_hz - 1.0
+        lo, hi = TOLERANCE[row.paper_modes]
+        assert lo <= err <= hi, (row.paper_modes, row.family, err)
+        out.append(err)
+    return out
+
+
+def test_carrier_matches_table4_by_family(cfg, model) -> None:  # noqa: ANN001
+    """Paper Table 4 (Tan et al. 2023; free carrier): bending pairs 1/2, 3/4, 5/6, 8/9,
+    torsion 7, extension 10, each FE mode's family from its shape (fe.modeshape). On the CI
+    mesh the frequencies are divided by the coarse-to-default ratios (RATIO, 2.6-3.9 %) before
+    the comparison. Measured (%): +5.25, -0.33, +23.35, -1.70, -0.73, -0.19."""
+    r = carrier_table4(cfg, model=model)
+    _table4_within(r.table4, RATIO)
+    # the ten lowest elastic modes are exactly these rows
+    assert sorted(k for row in r.table4 for k in row.modes) == list(range(10))
+
+
+@pytest.mark.slow
+def test_carrier_matches_table4_on_the_default_mesh() -> None:
+    """The same on the default mesh (the one the system uses), no correction.
+    Measured (%): +5.24, -0.33, +23.35, -1.69, -0.74, -0.19."""
+    r = carrier_table4(load_config(None))
+    _table4_within(r.table4, dict.fromkeys(RATIO, 1.0))

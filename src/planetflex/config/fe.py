@@ -82,26 +82,28 @@ class RingFE(Strict):
 
 
 class CarrierGeometry(Strict):
-    """Parametric double-walled carrier (see planetflex.fe.geometry_carrier)."""
+    """Parametric double-walled carrier (see planetflex.fe.geometry_carrier). Defaults: the
+    geometry fitted to paper Table 4 by mode family (benchmarks/fit_carrier.py, docs/fe.md
+    "The fit"; issue 13)."""
 
-    plate_radius: float = Field(1.0, gt=0, description="radius of both plates [m]")
-    gap: float = Field(0.6, gt=0, description="axial gap between the plates [m]")
-    upwind_thickness: float = Field(0.06, gt=0, description="upwind plate thickness [m]")
-    downwind_thickness: float = Field(0.06, gt=0, description="downwind plate thickness [m]")
-    pin_radius: float = Field(0.14, gt=0, description="planet pin (bearing seat) radius [m]")
-    planet_clearance_radius: float = Field(0.41, gt=0, description=(
+    plate_radius: float = Field(1.061, gt=0, description="radius of both plates [m]")
+    gap: float = Field(0.55, gt=0, description="axial gap between the plates [m]")
+    upwind_thickness: float = Field(0.061, gt=0, description="upwind plate thickness [m]")
+    downwind_thickness: float = Field(0.066, gt=0, description="downwind plate thickness [m]")
+    pin_radius: float = Field(0.15, gt=0, description="planet pin (bearing seat) radius [m]")
+    planet_clearance_radius: float = Field(0.4225, gt=0, description=(
         "radius [m] of the pocket around each planet that the webs leave free"))
-    sun_clearance_radius: float = Field(0.45, gt=0, description=(
+    sun_clearance_radius: float = Field(0.466, gt=0, description=(
         "inner radius [m] of the webs (room for the sun)"))
     hub_bore: float = Field(0.30, gt=0, description="upwind hub bore radius [m] (input)")
-    hub_outer: float = Field(0.45, gt=0, description=(
+    hub_outer: float = Field(0.489, gt=0, description=(
         "upwind hub outer radius [m] (upwind bearing seat)"))
-    hub_length: float = Field(0.40, gt=0, description="upwind hub length [m]")
+    hub_length: float = Field(0.374, gt=0, description="upwind hub length [m]")
     downwind_bore: float = Field(0.25, gt=0, description=(
         "downwind hub and plate bore radius [m] (sun shaft passage)"))
-    downwind_outer: float = Field(0.40, gt=0, description=(
+    downwind_outer: float = Field(0.387, gt=0, description=(
         "downwind hub outer radius [m] (downwind bearing seat)"))
-    downwind_length: float = Field(0.25, gt=0, description="downwind hub length [m]")
+    downwind_length: float = Field(0.252, gt=0, description="downwind hub length [m]")
 
 
 class CarrierFE(Strict):

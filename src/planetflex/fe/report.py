@@ -173,8 +173,11 @@ def pin_deflection(cfg: Config, force: float = 1.0e6, phi1: float | None = None,
 
     Each pin master gets ``force`` [N] along -e_psi (clockwise seen from +Z), i.e. the
     reaction of planets driven by a counter-clockwise carrier torque. Returns the condensed
-    pin displacements (master DOFs), the full-FE ones, their tangential components and the
-    surface displacement for the picture.
+    pin displacements (master DOFs), the full-FE ones, their tangential components, the pin
+    skew (``tilt_cms`` / ``tilt_fe``: each pin's rotation about its radial axis e_psi_r [rad],
+    the tangential lean of the pin, i.e. of the planet axis it carries, against the carrier
+    axis) and the surface displacement for the picture. With ``force`` = T / (Np a) the pins
+    carry the reactions of an input torque T (the pin skew at rated torque of docs/fe.md).
     """
     if model is None:
         model = full_model(cfg, "carrier", phi1)
@@ -194,13 +197,18 @@ def pin_deflection(cfg: Config, force: float = 1.0e6, phi1: float | None = None,
     Fq[:nb] = F
     q[keep] = sla.solve(part.K[np.ix_(keep, keep)], Fq[keep], assume_a="sym")
     _, b_full = full_static(model.K, model.W, sp.csr_matrix((nb, nb)), F, fixed)
-    tang = []
+    tang, tilt, tilt_fe = [], [], []
+    bf = b_full.reshape(-1, 6)
     for m in pins:
         x, y, _ = part.positions[m]
         psi = math.atan2(y, x)
         et = np.array([-math.sin(psi), math.cos(psi)])
+        er = np.array([math.cos(psi), math.sin(psi)])
         tang.append(float(q[6 * m:6 * m + 2] @ et))
-    return {"q": q, "pins_cms": q[:nb].reshape(-1, 6)[pins], "pins_fe": b_full.reshape(-1, 6)[pins],
-            "tangential_cms": tang, "force": force, "points": part.surface_points,
+        tilt.append(float(q[6 * m + 3:6 * m + 5] @ er))
+        tilt_fe.append(float(bf[m, 3:5] @ er))
+    return {"q": q, "pins_cms": q[:nb].reshape(-1, 6)[pins], "pins_fe": bf[pins],
+            "tangential_cms": tang, "tilt_cms": tilt, "tilt_fe": tilt_fe,
+            "force": force, "points": part.surface_points,
             "pin_positions": part.positions[pins],
             "triangles": part.surface_triangles, "displacement": surface_displacement(part, q)}
