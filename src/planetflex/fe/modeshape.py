@@ -199,7 +199,7 @@ class ModeFamily:
     features: ShapeFeatures
 
 
-def classify_modes(sampler: SectorSampler, hz: Sequence[float], shapes: FloatArray,
+def classify_modes(sampler: SectorSampler, hz: Sequence[float] | FloatArray, shapes: FloatArray,
                    freq_tol: float = 0.03, pair_min: float = 0.8) -> list[ModeFamily]:
     """Family and multiplicity of every mode; ``shapes`` (3 n_nodes, n_modes) FE fields."""
     f = np.asarray(hz, dtype=float)
