@@ -16,6 +16,7 @@ from planetflex.cli import (
     modes_cmd,
     plot_cmd,
     quasistatic_cmd,
+    rate_cmd,
     recover_cmd,
     run_cmd,
     study_cmd,
@@ -41,7 +42,7 @@ def _root() -> None:
 
 
 for _module in (init_cmd, geometry_cmd, tvms_cmd, modes_cmd, quasistatic_cmd, run_cmd,
-                plot_cmd, study_cmd, recover_cmd):
+                plot_cmd, study_cmd, recover_cmd, rate_cmd):
     _module.register(app)
 
 

@@ -1,7 +1,8 @@
 """The complete input model of a planetary stage (one TOML file).
 
 Sections: ``gears``, ``bearings``, ``shaft``, ``inertias``, ``damping``, ``pin_errors``,
-``tooth_errors``, ``loads``, ``solver``, ``fe``. Every field has a default: an empty file is the paper's
+``tooth_errors``, ``loads``, ``solver``, ``fe``, ``rigid``, ``lumped``, ``rating``. Every field
+has a default: an empty file is the paper's
 5-planet wind-turbine stage (Tables 2 and 3, T0 = 4e6 N*m).
 """
 
@@ -14,6 +15,7 @@ from planetflex.config.fe import Flexible
 from planetflex.config.gears import Gears
 from planetflex.config.loads import Loads
 from planetflex.config.lumped import Lumped
+from planetflex.config.rating import Rating
 from planetflex.config.solver import Solver
 from planetflex.config.system import (
     Bearings,
@@ -43,6 +45,7 @@ class Config(Strict):
     fe: Flexible = Flexible()
     rigid: Rigid = Rigid()
     lumped: Lumped | None = None
+    rating: Rating = Rating()
 
     @model_validator(mode="after")
     def _cross(self) -> Config:
