@@ -100,6 +100,14 @@ def revolution_window(ds: xr.Dataset) -> tuple[tuple[float, float], float, list[
     return (start, float(t[-1])), float(whole), []
 
 
+def _short_notes(ds: xr.Dataset, revolutions: float) -> list[str]:
+    cycles = revolutions * ring_teeth(ds)
+    if cycles < 10:
+        return [f"the window holds {cycles:.3g} mesh cycles (< 10): K_Hbeta of the mean line "
+                "load and K_Halpha still hold the moving contact pattern of the helical mesh"]
+    return []
+
+
 def k_gamma(ds: xr.Dataset, mesh: str, window: tuple[float, float]) -> FloatArray:
     """Np F_i / sum F of the per-planet mean mesh loads in the window."""
     w = select_window(ds["mesh_load"].sel(mesh=mesh), window)
@@ -199,6 +207,8 @@ def measure(ds: xr.Dataset, qs: xr.Dataset | None = None, source: str = "",
     ``geometry`` (the stage of the run) gives the direct sigma_H term."""
     window, revs, notes = revolution_window(ds)
     analysis = "quasistatic" if sample_dim(ds) == "angle" else "dynamics"
+    if analysis == "dynamics":
+        notes += _short_notes(ds, revs)
     if analysis == "quasistatic":
         notes.append("quasi-static record: no dynamic factor, K_V is the book value")
     elif qs is None:
