@@ -32,7 +32,7 @@ def test_miner_closed_form_in_the_long_life_branch():
     sigma_ref^(1/k)) = 1 gives S = (N_ref sigma_ref^(1/k) / sum n_i sigma_i^(1/k))^k."""
     k = math.log(0.85) / math.log(5e7 / 1e10)
     s, n = [0.9e9, 0.85e9], [1e9, 2e9]          # both scaled bins stay on the branch
-    exact = (5e7 * 1e9 ** (1 / k) / sum(ni * si ** (1 / k) for si, ni in zip(s, n))) ** k
+    exact = (5e7 * 1e9 ** (1 / k) / sum(ni * si ** (1 / k) for si, ni in zip(s, n, strict=True))) ** k
     got = spectrum_safety(C, s, n)
     assert got == pytest.approx(exact, rel=1e-10)
     assert damage(C, [got * x for x in s], n) == pytest.approx(1.0, rel=1e-9)

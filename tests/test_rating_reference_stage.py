@@ -121,3 +121,30 @@ def test_load_cycles_from_the_carrier_frame():
     # the planet is an idler: two flanks rated, reversed bending (Y_M < 1), others one-way
     assert set(g["planet"].s_h) == {"sun_planet", "ring_planet"}
     assert g["planet"].y_m < 0.75 and g["sun"].y_m == 1.0 and g["ring"].y_m == 1.0
+
+
+def test_load_spectrum_by_palmgren_miner():
+    """ISO 6336-6: a one-bin spectrum at the rated point equals the plain rating; half the
+    time at half the torque damages less than the whole time at the rated torque and more
+    than half the time at it alone (the other half's flank stress, sqrt(1/2) of the rated,
+    lies below the 1e10 endurance line: no damage, so it equals half the time at rated)."""
+    base = RATED.gears
+    one = rate_stage(load_config(overrides={"rating.spectrum_torque": [1.0],
+                                            "rating.spectrum_time": [1.0]})).gears
+    two = rate_stage(load_config(overrides={"rating.spectrum_torque": [1.0, 0.5],
+                                            "rating.spectrum_time": [0.5, 0.5]})).gears
+    half = rate_stage(load_config(overrides={"rating.operating_hours": 87600.0})).gears
+    for g in ("sun", "planet", "ring"):
+        for mesh in base[g].s_h:
+            assert one[g].s_h[mesh] == pytest.approx(base[g].s_h[mesh], rel=1e-12)
+            assert two[g].s_h[mesh] > base[g].s_h[mesh]
+            assert two[g].s_h[mesh] == pytest.approx(half[g].s_h[mesh], rel=1e-9)
+        assert one[g].s_f == pytest.approx(base[g].s_f, rel=1e-12)
+
+
+def test_spectrum_times_must_sum_to_one():
+    from planetflex.errors import InputError
+
+    with pytest.raises(InputError, match="rating.spectrum_time"):
+        load_config(overrides={"rating.spectrum_torque": [1.0, 0.5],
+                               "rating.spectrum_time": [0.5, 0.6]})

@@ -83,19 +83,34 @@ def test_k_v_is_the_peak_of_dynamic_over_quasistatic_at_the_same_angle():
     np.testing.assert_allclose(kv, 1.03, atol=3e-4)     # sampling of the peak: measured 6.6e-5
 
 
-def test_k_halpha_against_a_split_in_proportion_to_contact_length():
-    """Pair 1 in contact on 3 slices with 600 kN, pair 2 on 1 slice with 100 kN: line loads
-    200 and 100 kN per slice, the length-proportional split 700/4 = 175: K_Halpha = 8/7."""
-    n = 3
+def _pairs(patterns: list[tuple[list[float], list[float]]]) -> xr.Dataset:
+    """One sample per pattern: (pair 1, pair 2) slice forces; a slice is in contact where
+    its pair carries force."""
+    n = len(patterns)
     sf = np.zeros((n, NP, 2, SLOTS, SLICES))
-    kk = np.zeros_like(sf)
-    sf[..., 0, :3] = 2e5
-    kk[..., 0, :3] = 1.0
-    sf[..., 1, 3] = 1e5
-    kk[..., 1, 3] = 1.0
-    load = sf.sum(axis=(-1, -2))
-    ds = _ds(np.zeros(n), load, slice_force=sf, stiffness=kk)
-    np.testing.assert_allclose(k_halpha(ds, "sun_planet", (0.0, 1.0)), 8 / 7, rtol=1e-14)
+    for i, (p1, p2) in enumerate(patterns):
+        sf[i, :, :, 0, :] = p1
+        sf[i, :, :, 1, :] = p2
+    return _ds(np.zeros(n), sf.sum(axis=(-1, -2)), slice_force=sf,
+               stiffness=(sf > 0).astype(float))
+
+
+def test_k_halpha_against_a_split_in_proportion_to_contact_length():
+    """Uniform time-mean line load (1.5e5 per slice): the split in proportion to contact
+    length. Sample 1: pair 1 on 3 slices with 6e5 N, pair 2 on 1 with 1e5: 8/7; sample 2:
+    3e5 on 3 slices and 2e5 on 1: (2e5/1.5e5)/(5e5/6e5) = 1.6. Time mean 1.3714..."""
+    ds = _pairs([([2e5, 2e5, 2e5, 0], [0, 0, 0, 1e5]), ([1e5, 1e5, 1e5, 0], [0, 0, 0, 2e5])])
+    np.testing.assert_allclose(k_halpha(ds, "sun_planet", (0.0, 1.0)), (8 / 7 + 1.6) / 2,
+                               rtol=1e-14)
+
+
+def test_k_halpha_does_not_count_the_face_distribution_again():
+    """Mean line load (1.5, 2, 2, 1.5)e5 per slice (heavier in the middle: K_Hbeta's
+    business): pair 1 on slices 1-3 with 6e5, pair 2 on slice 4 with 1e5, then mirrored. Each
+    pair's share E_l weights its slices by the mean line load: 6e5/5.5e5 over 7e5/7e5 = 12/11
+    (the unweighted contact-length split would say 8/7)."""
+    ds = _pairs([([2e5, 2e5, 2e5, 0], [0, 0, 0, 1e5]), ([1e5, 0, 0, 0], [0, 2e5, 2e5, 2e5])])
+    np.testing.assert_allclose(k_halpha(ds, "sun_planet", (0.0, 1.0)), 12 / 11, rtol=1e-14)
 
 
 def test_peak_hertz_at_the_contact_point_of_the_slice():

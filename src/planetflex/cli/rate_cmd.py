@@ -80,6 +80,7 @@ def register(app: typer.Typer) -> None:
         from planetflex.rating.simulated import measure
         from planetflex.rating.stage import rate_stage
 
+        folder: Path | None
         if target is not None and (target.is_dir() or target.suffix == ".nc"):
             ds, cfg = _read_results(target)
             qs = _read_results(quasistatic)[0] if quasistatic is not None else None

@@ -39,7 +39,7 @@ class GearRatingInput(Strict):
     root_roughness_rz: float = Field(10e-6, gt=0, le=1e-3, description=(
         "root fillet mean peak-to-valley roughness Rz [m]"))
     accuracy_grade: int = Field(6, ge=1, le=11, description=(
-        "ISO 1328-1:2013 flank tolerance class (pitch, profile, helix tolerances)"))
+        "ISO 1328-1:1995 accuracy grade (pitch, profile, helix tolerances; as ISO/TR 6336-30)"))
 
 
 class Rating(Strict):

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from planetflex.rating.editions import EDITIONS, IEC
+from planetflex.rating.editions import EDITIONS, IEC, P6
+from planetflex.rating.materials import LIFE_CLAUSE_F, LIFE_CLAUSE_H
 from planetflex.rating.stage import MeshRating, StageRating
 
 MPA = 1e6
@@ -107,6 +108,12 @@ def markdown(r: StageRating, title: str, book: StageRating | None = None) -> str
         for mesh, sh in gd["S_H"].items():
             lines.append(f"| {g} | {gd['material']} | {mesh} | {sh:.3f} | {gd['sigma_F']:.1f} | "
                          f"{gd['S_F']:.3f} | {gd['load_cycles']:.4g} |")
+    lines += ["", f"Safety factors: the factor on the stresses of every spectrum bin at which the "
+              f"Palmgren-Miner damage reaches 1 ({P6}); S-N curves: {LIFE_CLAUSE_H}, "
+              f"{LIFE_CLAUSE_F}, the long-life line to rating.life_factor_1e10 at 1e10 "
+              "cycles. Materials: " + "; ".join(
+                  f"{g} {gd['material']} ({gd['material_clause']})"
+                  for g, gd in d["gears"].items()) + "."]
     for n, m in d["meshes"].items():
         lines += ["", f"## Mesh {n}", "",
                   f"sigma_H0 = {m['sigma_H0']:.2f} MPa; sigma_H: " + ", ".join(

@@ -8,8 +8,10 @@ Per planet i and mesh (docs/rating.md):
   record already holds the load split and the mesh-cycle variation);
 - K_Hbeta = the face load factor of the time-mean line load (the moving contact pattern of a
   helical mesh averages out; misalignment, twist and tilt remain);
-- K_Halpha = the time mean over the window of max_l (F_l/L_l) / (sum F / sum L): the line load
-  of the most loaded tooth pair over that of a split in proportion to contact length L;
+- K_Halpha = the time mean over the window of max_l (F_l/E_l) / (sum F / sum E): the most
+  loaded tooth pair against a split in proportion to contact length, each slice weighted by
+  the time-mean line load (so the face-width distribution, K_Hbeta's, is not counted again;
+  uniform mean line load: E_l is the contact length);
 - the peak Hertzian term max over time, pairs and slices of sqrt(w_lk / rho_red,n,lk): w the
   slice force per unit contact-line length (F_lk cos(beta_b) / b_k), rho_red,n the reduced
   radius of curvature in the normal section at the slice's actual contact point; Z_E times it
@@ -147,19 +149,23 @@ def k_v(dyn: xr.Dataset, qs: xr.Dataset, mesh: str, window: tuple[float, float])
 
 
 def k_halpha(ds: xr.Dataset, mesh: str, window: tuple[float, float]) -> FloatArray:
-    """Time mean of max_l (F_l/L_l) / (sum F / sum L) per planet, L_l the contact length of
-    pair l (face width of its slices in contact, slice_stiffness > 0)."""
+    """Time mean of max_l (F_l / E_l) / (sum F / sum E) per planet: E_l = sum over pair l's
+    slices in contact (slice_stiffness > 0) of the time-mean line load there times the slice
+    width, i.e. the pair's share under a split in proportion to contact length weighted by
+    the mean face-width distribution (that distribution is K_Hbeta's and is not counted
+    again); a uniform mean line load makes E_l the contact length."""
     w = select_window(ds.sel(mesh=mesh), window)
     z = w["slice_z"].values if "slice_z" in w.coords else np.arange(w.sizes["slice"])
     b = slice_widths(z)
     d = sample_dim(w)
     sf = np.asarray(w["slice_force"].transpose(d, "planet", "slot", "slice").values)
     contact = np.asarray(w["slice_stiffness"].transpose(d, "planet", "slot", "slice").values) > 0
-    length = (contact * b).sum(axis=-1)                       # (n, planet, slot)
+    mean_line = sf.sum(axis=2).mean(axis=0) / b                  # (planet, slice)
+    share = (contact * (mean_line * b)[None, :, None, :]).sum(axis=-1)   # (n, planet, slot)
     force = sf.sum(axis=-1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        pair = np.where(length > 0, force / np.where(length > 0, length, 1.0), 0.0)
-        mean = force.sum(axis=-1) / length.sum(axis=-1)
+        pair = np.where(share > 0, force / np.where(share > 0, share, 1.0), 0.0)
+        mean = force.sum(axis=-1) / share.sum(axis=-1)
         ratio = pair.max(axis=-1) / mean
     ratio = np.where(np.isfinite(ratio) & (mean > 0), ratio, np.nan)
     return np.asarray(np.nanmean(ratio, axis=0))

@@ -23,7 +23,7 @@ from planetflex.rating import loads as kf
 from planetflex.rating import root as yf
 from planetflex.rating.editions import BOOK, IEC, INPUT, P1, P2, P3, SIMULATED, Factor
 from planetflex.rating.life import SNCurve, spectrum_safety, stage_cycles
-from planetflex.rating.materials import LIFE_CLAUSE_F, LIFE_CLAUSE_H, Grade, grade
+from planetflex.rating.materials import Grade, grade
 from planetflex.rating.pair import IsoPair, stage_pairs
 from planetflex.rating.simulated import SimulatedFactors
 
@@ -304,8 +304,9 @@ def _simulated(book: dict[str, Factor], sim: SimulatedFactors, mesh: str,
     out["K_Hbeta"] = Factor("K_Hbeta", mf.k_hbeta[i], f"{P1} 7 (K_Hbeta)", SIMULATED,
                             f"face load factor of the time-mean line load; {how}")
     out["K_Halpha"] = Factor("K_Halpha", mf.k_halpha[i], f"{P1} 8 (K_Halpha)", SIMULATED,
-                             "time mean of the most loaded pair's line load over a split in "
-                             f"proportion to contact length; {how}")
+                             "time mean of the most loaded pair's load over a split in "
+                             "proportion to contact length weighted by the mean line load; "
+                             f"{how}")
     kfb = kf.root_face_load_factor(mf.k_hbeta[i], pair.face_width,
                                    (pair.tooth_depth(1), pair.tooth_depth(2)))
     out["K_Fbeta"] = Factor("K_Fbeta", kfb, f"{P1} 7 (K_Hbeta^N_F)", SIMULATED,
