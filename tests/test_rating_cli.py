@@ -86,3 +86,7 @@ def test_simulated_rating_from_a_short_rm_run(tmp_path: Path) -> None:
     assert (run / "rating.md").is_file()
     assert any("revolutions" in n for n in d["notes"])          # < 1 revolution: said so
     assert any("mesh cycles" in n for n in d["notes"])
+    # the K_V reference must be a quasi-static record of the same stage: one line, exit 2
+    bad = _cli("rate", str(run), "--quasistatic", str(run))
+    assert bad.returncode == 2 and "not a quasi-static record" in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1

@@ -148,3 +148,32 @@ def test_spectrum_times_must_sum_to_one():
     with pytest.raises(InputError, match="rating.spectrum_time"):
         load_config(overrides={"rating.spectrum_torque": [1.0, 0.5],
                                "rating.spectrum_time": [0.5, 0.6]})
+
+
+def test_single_pair_factors_of_the_sun_mesh_by_hand():
+    """External sun-planet mesh: Z_B^2 = rho_red(C)/rho_red(B), B one base pitch inside the
+    planet's tip point; Z_D^2 = rho_red(C)/rho_red(D), D one base pitch inside the sun's tip
+    point; rho_red = rho1 rho2 / (rho1 + rho2); both blended over eps_beta (< 1 here). The
+    planet's comes out larger (1.0086 against 1.0024)."""
+    m = RATED.meshes["sun_planet"]
+    p = m.pair
+    awt = p.alpha_wt
+    rb_p, rb_s = D["planet"] * math.cos(AT) / 2, D["sun"] * math.cos(AT) / 2
+    t1t2 = p.center_distance * math.sin(awt)
+    pbt = math.pi * MT * math.cos(AT)
+
+    def red(r1: float, r2: float) -> float:
+        return r1 * r2 / (r1 + r2)
+
+    rho_c = red(rb_p * math.tan(awt), rb_s * math.tan(awt))
+    rho_b_p = math.sqrt((p.da1 / 2) ** 2 - rb_p ** 2) - pbt
+    rho_d_s = math.sqrt((p.da2 / 2) ** 2 - rb_s ** 2) - pbt
+
+    def blend(mm: float) -> float:
+        return mm - EPS_B * (mm - 1) if mm > 1 else 1.0
+
+    zb = blend(math.sqrt(rho_c / red(rho_b_p, t1t2 - rho_b_p)))
+    zd = blend(math.sqrt(rho_c / red(t1t2 - rho_d_s, rho_d_s)))
+    assert m.z["Z_B"].value == pytest.approx(zb, rel=1e-12)
+    assert m.z["Z_D"].value == pytest.approx(zd, rel=1e-12)
+    assert zb > zd > 1.0

@@ -33,6 +33,21 @@ def _read_results(path: Path) -> tuple[Any, Any]:
     return ds, cfg
 
 
+def _same_stage(ds: Any, cfg: Any, qs: Any, qcfg: Any, path: Path) -> None:
+    """The quasi-static reference of K_V must be of the same model, stage and torque."""
+    from planetflex.errors import InputError
+
+    if "angle" not in qs.dims:
+        raise InputError("--quasistatic", str(path), "is not a quasi-static record")
+    if qs.attrs.get("model") != ds.attrs.get("model"):
+        raise InputError("--quasistatic", str(path), f"is of model {qs.attrs.get('model')}, "
+                         f"the run of model {ds.attrs.get('model')}")
+    if (qcfg.gears != cfg.gears or qcfg.bearings != cfg.bearings
+            or qcfg.loads.rated_torque != cfg.loads.rated_torque):
+        raise InputError("--quasistatic", str(path), "was computed for another stage or torque "
+                         "than the run")
+
+
 def _table(d: dict[str, Any], title: str) -> None:
     from rich.console import Console
     from rich.table import Table
@@ -83,7 +98,10 @@ def register(app: typer.Typer) -> None:
         folder: Path | None
         if target is not None and (target.is_dir() or target.suffix == ".nc"):
             ds, cfg = _read_results(target)
-            qs = _read_results(quasistatic)[0] if quasistatic is not None else None
+            qs = None
+            if quasistatic is not None:
+                qs, qcfg = _read_results(quasistatic)
+                _same_stage(ds, cfg, qs, qcfg, quasistatic)
             from planetflex.gears.geometry import stage_geometry
 
             sim = measure(ds, qs, source=str(target), geometry=stage_geometry(cfg.gears))
