@@ -118,6 +118,14 @@ def test_load_cycles_from_the_carrier_frame():
     assert g["ring"].cycles == pytest.approx(5 * revs, rel=1e-12)
     assert g["planet"].cycles == pytest.approx(revs * 93 / 29, rel=1e-12)
     assert g["sun"].cycles == pytest.approx(5 * revs * 93 / 32, rel=1e-12)
+    # life factors on the long-life lines: Z_NT (5e7/N)^k, k = ln 0.85 / ln(5e7/1e10) (Eh);
+    # nitrided ring: 2e6 reference; Y_NT (3e6/N)^k' likewise
+    for gear, nref in (("sun", 5e7), ("ring", 2e6)):
+        n = g[gear].cycles
+        k = math.log(0.85) / math.log(nref / 1e10)
+        assert list(g[gear].z_nt.values())[0] == pytest.approx((nref / n) ** k, rel=1e-12)
+    kf = math.log(0.85) / math.log(3e6 / 1e10)
+    assert g["planet"].y_nt == pytest.approx((3e6 / g["planet"].cycles) ** kf, rel=1e-12)
     # the planet is an idler: two flanks rated, reversed bending (Y_M < 1), others one-way
     assert set(g["planet"].s_h) == {"sun_planet", "ring_planet"}
     assert g["planet"].y_m < 0.75 and g["sun"].y_m == 1.0 and g["ring"].y_m == 1.0

@@ -54,6 +54,8 @@ def _gears(r: StageRating) -> dict[str, Any]:
                      "material_clause": g.material.clause, "load_cycles": g.cycles,
                      "sigma_HG": {k: v / MPA for k, v in g.sigma_hg.items()},
                      "sigma_FG": g.sigma_fg / MPA, "Y_M": g.y_m,
+                     "Z_NT": g.z_nt, "Y_NT": g.y_nt,
+                     "life_clauses": [LIFE_CLAUSE_H, LIFE_CLAUSE_F],
                      "pass": bool(min(g.s_h.values()) >= r.min_safety_pitting
                                   and g.s_f >= r.min_safety_bending)}
             for g in r.gears.values()}
@@ -102,12 +104,14 @@ def markdown(r: StageRating, title: str, book: StageRating | None = None) -> str
                   f"revolutions; statistics {s['statistic']}."]
     lines += ["", f"Minimum safety factors: S_H {r.min_safety_pitting:g}, S_F "
               f"{r.min_safety_bending:g} ({MIN_SOURCE}).", "",
-              "## Safety factors", "", "| gear | material | flank (mesh) | S_H | sigma_F [MPa] | "
-              "S_F | load cycles |", "|---|---|---|---|---|---|---|"]
+              "## Safety factors", "", "| gear | material | flank (mesh) | S_H | Z_NT | "
+              "sigma_F [MPa] | S_F | Y_NT | load cycles |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for g, gd in d["gears"].items():
         for mesh, sh in gd["S_H"].items():
-            lines.append(f"| {g} | {gd['material']} | {mesh} | {sh:.3f} | {gd['sigma_F']:.1f} | "
-                         f"{gd['S_F']:.3f} | {gd['load_cycles']:.4g} |")
+            lines.append(f"| {g} | {gd['material']} | {mesh} | {sh:.3f} | {gd['Z_NT'][mesh]:.4f} "
+                         f"| {gd['sigma_F']:.1f} | {gd['S_F']:.3f} | {gd['Y_NT']:.4f} | "
+                         f"{gd['load_cycles']:.4g} |")
     lines += ["", f"Safety factors: the factor on the stresses of every spectrum bin at which the "
               f"Palmgren-Miner damage reaches 1 ({P6}); S-N curves: {LIFE_CLAUSE_H}, "
               f"{LIFE_CLAUSE_F}, the long-life line to rating.life_factor_1e10 at 1e10 "

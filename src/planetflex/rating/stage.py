@@ -76,6 +76,8 @@ class GearRating:
     sigma_hg: dict[str, float]                 # permissible at the life, per flank [Pa]
     sigma_fg: float
     y_m: float
+    z_nt: dict[str, float]                     # mesh -> life factor Z_NT at the total cycles
+    y_nt: float                                # life factor Y_NT of the governing root
 
 
 @dataclass(frozen=True)
@@ -396,7 +398,7 @@ def _rate_gears(cfg: Config, ctx: _Ctx, meshes: dict[str, MeshRating],
     for g in GEARS:
         n = [getattr(c, g) for c in cyc]
         mat = ctx.mats[g]
-        s_h, s_hg, sig_h = {}, {}, {}
+        s_h, s_hg, sig_h, z_nt = {}, {}, {}, {}
         root = []
         for name, mr in meshes.items():
             if g not in ROLES[name]:
@@ -404,13 +406,16 @@ def _rate_gears(cfg: Config, ctx: _Ctx, meshes: dict[str, MeshRating],
             ch = _contact_curve(cfg, mat, mr.z)
             s_h[name] = spectrum_safety(ch, mr.stresses_h[g], n)
             s_hg[name] = ch.strength(sum(n))
+            z_nt[name] = s_hg[name] / ch.sigma_ref
             sig_h[name] = mr.sigma_h[g]
             cf = _bending_curve(cfg, mat, mr.y[g], g == "planet")
             root.append((spectrum_safety(cf, mr.stresses_f[g], n), mr.stresses_f[g][gov],
-                         cf.strength(sum(n)), mr.y[g]["Y_M"].value))
-        s_f, sig_f, s_fg, ym = min(root)
+                         cf.strength(sum(n)), mr.y[g]["Y_M"].value,
+                         cf.strength(sum(n)) / cf.sigma_ref))
+        s_f, sig_f, s_fg, ym, ynt = min(root)
         out[g] = GearRating(name=g, material=mat, s_h=s_h, sigma_h=sig_h, sigma_f=sig_f,
-                            s_f=s_f, cycles=sum(n), sigma_hg=s_hg, sigma_fg=s_fg, y_m=ym)
+                            s_f=s_f, cycles=sum(n), sigma_hg=s_hg, sigma_fg=s_fg, y_m=ym,
+                            z_nt=z_nt, y_nt=ynt)
     return out
 
 
