@@ -1,7 +1,8 @@
 """The complete input model of a planetary stage (one TOML file).
 
 Sections: ``gears``, ``bearings``, ``shaft``, ``inertias``, ``damping``, ``pin_errors``,
-``tooth_errors``, ``modifications``, ``loads``, ``solver``, ``fe``. Every field has a default: an empty file is the paper's
+``tooth_errors``, ``modifications``, ``loads``, ``solver``, ``fe``, ``rigid``, ``lumped``,
+``rating``. Every field has a default: an empty file is the paper's
 5-planet wind-turbine stage (Tables 2 and 3, T0 = 4e6 N*m).
 """
 
@@ -17,6 +18,7 @@ from planetflex.config.gears import Gears
 from planetflex.config.loads import Loads
 from planetflex.config.lumped import Lumped
 from planetflex.config.modifications import FLANKS, Modifications
+from planetflex.config.rating import Rating
 from planetflex.config.solver import MAX_STEPS, Solver, step_count_error
 from planetflex.config.system import (
     Bearings,
@@ -47,6 +49,7 @@ class Config(Strict):
     fe: Flexible = Flexible()
     rigid: Rigid = Rigid()
     lumped: Lumped | None = None
+    rating: Rating = Rating()
 
     @model_validator(mode="after")
     def _cross(self) -> Config:
