@@ -101,8 +101,11 @@ def test_coast_flanks_stop_the_separation_at_the_backlash() -> None:
     # the compression is F / k_c with k_c the coast contact's stiffness, between the
     # single-pair and the mean mesh stiffness: measured 2.05 F / k_mean at the peak (the
     # peak gap follows the peak coast load; issue 10's lighter mesh damping, 2 zeta sqrt(k
-    # m_e), let it overshoot from 1.9)
-    assert jb[0] < gap[0] < jb[0] + 2.5 * coast[0] / k_mesh
+    # m_e), let it overshoot from 1.9), 2.5 with the fitted carrier and the ring-sector
+    # foundation (measured on the health branch: gap 4.06e-4 m, backlash 3.76e-4 m, peak
+    # coast load 1.25e5 N, k_mean 1.04e10 N/m); not a closed form: the bound says the
+    # separation stops at the backlash plus a compression of the order F / k
+    assert jb[0] < gap[0] < jb[0] + 3.0 * coast[0] / k_mesh
     assert gap[1] < jb[1]
     assert float(ds.coast_slice_force.min()) >= 0.0 and float(ds.slice_force.min()) >= 0.0
     assert int(ds.coast_contact.sel(mesh="sun_planet").sum()) > 0
