@@ -82,10 +82,11 @@ def test_partial_save_writes_by_time_and_finalizes(tmp_path: Path) -> None:
     assert not list((tmp_path / "results.partial").glob("*.nc"))
     saver.save(force=True)
     assert len(list((tmp_path / "results.partial").glob("*.nc"))) == 1
-    ds = saver.joined()
+    assert saver.chunks == []                  # streamed: no sample kept in memory
     path = saver.finalize("completed", "", attrs={"status": "completed", "message": ""})
     back = read_dataset(path)
-    np.testing.assert_array_equal(back.theta_c.values, ds.theta_c.values)
+    expected = 2 * np.concatenate([part(0.0).time.values, part(0.004).time.values])
+    np.testing.assert_array_equal(back.theta_c.values, expected)
     assert back.time.size == 8
     none = PartialSave(None, every=0.0, level=1, chunk=4, precision="float64")
     none.add(part(0.0))

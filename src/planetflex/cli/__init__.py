@@ -21,6 +21,7 @@ from planetflex.cli import (
     quasistatic_cmd,
     rate_cmd,
     recover_cmd,
+    resume_cmd,
     run_cmd,
     study_cmd,
     tvms_cmd,
@@ -46,7 +47,7 @@ def _root() -> None:
 
 
 for _module in (init_cmd, geometry_cmd, tvms_cmd, modes_cmd, quasistatic_cmd, run_cmd,
-                plot_cmd, study_cmd, recover_cmd, rate_cmd, validate_cmd):
+                plot_cmd, study_cmd, recover_cmd, resume_cmd, rate_cmd, validate_cmd):
     _module.register(app)
 
 

@@ -166,15 +166,10 @@ def register(app: typer.Typer) -> None:
 
 def _run(cfg: Any, out: Path, no_plots: bool, as_json: bool) -> None:
     """``run`` once its input and output folder are checked."""
-    import json
     import time
 
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
-    from planetflex.results.metrics import run_summary
     from planetflex.runs.driver import run_dynamics
     from planetflex.runs.preflight import preflight
-    from planetflex.solve.integrator import IntegrationInterrupted
     from planetflex.solve.steploop import precompile
     from planetflex.version import STARTED
 
@@ -186,6 +181,22 @@ def _run(cfg: Any, out: Path, no_plots: bool, as_json: bool) -> None:
     report = build_with_status(cfg, None, as_json, build=lambda: preflight(
         cfg, "run", build_fe=True, start_integrator=False))
     clock["build"] = time.perf_counter() - t
+    integrate_and_report(cfg, out, no_plots, as_json, clock, lambda progress: run_dynamics(
+        cfg, out_dir=out, progress=progress, system=report.system))
+
+
+def integrate_and_report(cfg: Any, out: Path, no_plots: bool, as_json: bool,
+                         clock: dict[str, float], integrate: Callable[[Any], Any]) -> None:
+    """Call ``integrate(progress)`` (a dynamics run writing ``out/results.nc``) under a
+    progress bar, then the plots and the summary table (or ``--json``); an interrupted run
+    exits with its code (130 Ctrl-C, 143 SIGTERM) after saying where its samples are."""
+    import json
+
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from planetflex.results.metrics import run_summary
+    from planetflex.solve.integrator import IntegrationInterrupted
+
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
                   TextColumn("{task.percentage:>5.1f}%"),
                   TextColumn("{task.fields[info]}"), TimeRemainingColumn(),
@@ -199,7 +210,7 @@ def _run(cfg: Any, out: Path, no_plots: bool, as_json: bool) -> None:
             bar.update(task, completed=p["fraction"], info=info)
 
         try:
-            ds = run_dynamics(cfg, out_dir=out, progress=progress, system=report.system)
+            ds = integrate(progress)
         except IntegrationInterrupted as exc:        # Ctrl-C: say where the samples are
             bar.stop()
             typer.echo(f"planetflex: {exc}", err=True)
@@ -212,7 +223,7 @@ def _run(cfg: Any, out: Path, no_plots: bool, as_json: bool) -> None:
     data["plots"] = [str(p) for p in pngs]
     stages = {k: v for k, v in json.loads(str(ds.attrs.get("timings", "{}"))).items()
               if k != "build"}
-    stages["compile"] = stages.get("compile", 0.0) + clock.pop("compile")
+    stages["compile"] = stages.get("compile", 0.0) + clock.pop("compile", 0.0)
     data["timings"] = {k: round(v, 3) for k, v in {**clock, **stages}.items()}
     if as_json:
         print_json(data)

@@ -21,6 +21,10 @@ class Output(Strict):
     save_every: float = Field(30.0, ge=0, le=86400, description=(
         "crash safety: write the samples computed so far to OUT/results.partial/ at most "
         "this often [s of wall time]; 0 writes every chunk of samples"))
+    checkpoint_every: float = Field(60.0, ge=0, le=86400, allow_inf_nan=False, description=(
+        "restart files: write OUT/checkpoint.npz (the run's whole state) at most this often "
+        "[s of wall time], and when SIGTERM or SIGINT stops the run; planetflex resume "
+        "continues from it; 0 writes none"))
     precision: Literal["float64", "float32"] = Field("float64", description=(
         "storage of the response fields (displacements, speeds, loads, stiffness); time "
         "and theta_c are always float64 (one float32 ulp at 2 pi is 4.8e-7 rad)"))

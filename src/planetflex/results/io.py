@@ -16,6 +16,8 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -180,6 +182,62 @@ def recover(path: str | os.PathLike[str], message: str = "") -> Path | None:
     out = write_dataset(ds, path)
     shutil.rmtree(partial_dir(path), ignore_errors=True)
     return out
+
+
+def open_lazy(path: str | os.PathLike[str]) -> xr.Dataset:
+    """A results file opened lazily (dask arrays: a file larger than memory reads one
+    chunk at a time; nothing is read until a value is needed)."""
+    return xr.open_dataset(path, engine=ENGINE, chunks={})
+
+
+@contextmanager
+def open_partial(path: str | os.PathLike[str]) -> Iterator[xr.Dataset | None]:
+    """The chunk files of ``path``'s run as one lazy Dataset (None if there are none),
+    closed at the end of the block."""
+    parts = _parts(partial_dir(path))
+    if not parts:
+        yield None
+        return
+    with xr.open_dataset(parts[0], engine=ENGINE) as first:
+        dim = _sample_dim(first)
+    ds = xr.open_mfdataset(parts, engine=ENGINE, combine="nested", concat_dim=dim,
+                           data_vars="minimal", coords="minimal", compat="override",
+                           join="outer", combine_attrs="override")
+    try:
+        yield ds
+    finally:
+        ds.close()
+
+
+def continue_partial(path: str | os.PathLike[str], samples: int,
+                     last_sample: float | None) -> None:
+    """Make ``results.partial/`` of ``path`` hold exactly the ``samples`` samples (the last
+    at ``last_sample``) that a restart file recorded: chunk files written after it and
+    temporary files of a write that a kill cut short are removed; a finished run's
+    ``results.nc`` (a run being extended) becomes the first chunk again. An InputError if
+    the files on disk do not hold those samples."""
+    p = Path(path)
+    folder = partial_dir(p)
+    if p.is_file():
+        if _parts(folder):                  # killed between the join and the clean-up
+            p.unlink()
+        else:
+            folder.mkdir(parents=True, exist_ok=True)
+            os.replace(p, folder / _PART.format(0))
+    for tmp in list(folder.glob(".*.tmp")) + list(p.parent.glob(f".{p.name}.*.tmp")):
+        tmp.unlink(missing_ok=True)
+    kept = 0
+    for part in _parts(folder):
+        with xr.open_dataset(part, engine="h5netcdf") as ds:
+            t = ds[_sample_dim(ds)].values
+        if last_sample is not None and t.size and float(t[0]) <= float(last_sample):
+            kept += int(t.size)
+        else:
+            part.unlink()
+    if kept != samples:
+        raise InputError("DIR", str(p.parent), f"{folder.name}/ holds {kept} samples up to "
+                         f"the restart file, which recorded {samples}: the files were changed "
+                         f"after the run stopped")
 
 
 class PartialWriter:

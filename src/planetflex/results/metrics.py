@@ -97,7 +97,8 @@ def load_sharing(ds: xr.Dataset, mesh: str | None = "ring_planet") -> xr.DataArr
     f = ds["mesh_load"]
     if mesh is not None:
         f = f.sel(mesh=mesh)
-    kg = xr.apply_ufunc(load_sharing_coefficient, f, input_core_dims=[["planet"]])
+    kg = xr.apply_ufunc(load_sharing_coefficient, f, input_core_dims=[["planet"]],
+                        dask="parallelized", output_dtypes=[float])
     kg.attrs = {"units": "1", "long_name": "load-sharing coefficient K_gamma (Eq. 36)"}
     return kg.rename("load_sharing")
 
@@ -115,7 +116,8 @@ def mean_load_sharing(ds: xr.Dataset, window: Window = None) -> xr.DataArray:
     design load-sharing factor (mesh phasing averages out over whole revolutions; the
     instantaneous Eq. 36 does not)."""
     f = planet_mean_loads(ds, window)
-    kg = xr.apply_ufunc(load_sharing_coefficient, f, input_core_dims=[["planet"]])
+    kg = xr.apply_ufunc(load_sharing_coefficient, f, input_core_dims=[["planet"]],
+                        dask="parallelized", output_dtypes=[float])
     kg.attrs = {"units": "1", "long_name": "K_gamma of the per-planet mean mesh loads"}
     return kg.rename("load_sharing_mean_load")
 
@@ -144,7 +146,8 @@ def sd_tooth_loads(ds: xr.Dataset) -> xr.DataArray:
     k_pair = ds["slice_stiffness"].sum("slice")
     f_mesh = ds["slice_force"].sum(("slot", "slice"))
     out = xr.apply_ufunc(stiffness_split, k_pair, f_mesh, input_core_dims=[["slot"], []],
-                         output_core_dims=[["slot"]])
+                         output_core_dims=[["slot"]], dask="parallelized",
+                         output_dtypes=[float])
     out = out.transpose(*k_pair.dims)
     out.attrs = {"units": "N", "long_name": "stiffness-decomposition tooth load (Eq. 35)"}
     return out.rename("sd_tooth_load")
@@ -344,7 +347,8 @@ def khbeta(ds: xr.Dataset) -> xr.DataArray:
     z = ds["slice_z"].values if "slice_z" in ds.coords else np.arange(sf.sizes["slice"])
     b = slice_widths(z)
     out = xr.apply_ufunc(face_load_factor, sf, kwargs={"widths": b},
-                         input_core_dims=[["slot", "slice"]])
+                         input_core_dims=[["slot", "slice"]], dask="parallelized",
+                         output_dtypes=[float])
     out.attrs = {"units": "1", "long_name": "face load factor KHbeta (peak / mean line load)"}
     return out.rename("khbeta")
 
@@ -361,7 +365,8 @@ def mean_face_load_factor(ds: xr.Dataset, window: Window = None) -> xr.DataArray
     sf = w["slice_force"].mean(sample_dim(w))
     z = w["slice_z"].values if "slice_z" in w.coords else np.arange(sf.sizes["slice"])
     out = xr.apply_ufunc(face_load_factor, sf, kwargs={"widths": slice_widths(z)},
-                         input_core_dims=[["slot", "slice"]])
+                         input_core_dims=[["slot", "slice"]], dask="parallelized",
+                         output_dtypes=[float])
     out.attrs = {"units": "1", "long_name": "face load factor KHbeta of the mean line load"}
     return out.rename("khbeta_mean_load")
 

@@ -10,7 +10,9 @@ progress callbacks.
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,7 +21,7 @@ import numpy as np
 import xarray as xr
 
 from planetflex.config import Config
-from planetflex.errors import SimulationError
+from planetflex.errors import InputError, SimulationError
 from planetflex.gearmesh.model import GearMeshModel
 from planetflex.gears.backlash import stage_backlash
 from planetflex.results.dataset import build_dataset
@@ -36,6 +38,16 @@ from planetflex.runs.analysis import (
     run_span,
 )
 from planetflex.runs.partial import PartialSave
+from planetflex.runs.restart import (
+    CHECKPOINT,
+    INPUT,
+    Checkpoint,
+    Checkpointer,
+    check_resumable,
+    input_hash,
+    read_checkpoint,
+    stop_on_signals,
+)
 from planetflex.runs.statics import (
     quasistatic_sampling_warning,
     quasistatic_start,
@@ -49,7 +61,8 @@ from planetflex.system.loads import load_law, torque_profile
 #: the analyses of this module and of :mod:`planetflex.runs.statics` (its callers' one import)
 __all__ = ["TimeStepCheck", "build_model", "check_time_step", "dataset_from_integration",
            "make_integrator", "output_maps", "output_rows", "quasistatic_sampling_warning",
-           "quasistatic_start", "run_dynamics", "run_quasistatic", "settle_time"]
+           "quasistatic_start", "resume_dynamics", "run_dynamics", "run_quasistatic",
+           "settle_time"]
 
 
 #: ``solver.step = "auto"`` compiles the time step for runs of at least this many steps: the
@@ -134,7 +147,7 @@ class _Run:
 
 def _prepare(cfg: Config, model: str | None, profile: str | None, duration: float | None,
              revolutions: float | None, integrator: str | None, system: SystemModel | None,
-             ring: str | None, carrier: str | None, clock: Clock) -> _Run:
+             ring: str | None, carrier: str | None, clock: Clock, start: bool = True) -> _Run:
     """Build (unless ``system`` is given), compile, check the time step, set up the
     integrator and the start state, each a stage of ``clock``."""
     from planetflex.solve.steploop import precompile
@@ -156,7 +169,7 @@ def _prepare(cfg: Config, model: str | None, profile: str | None, duration: floa
     ig = make_integrator(problem, cfg, integrator, step=step)
     clock.mark("modes")
     q0 = qd0 = None
-    if cfg.solver.start == "quasistatic":
+    if cfg.solver.start == "quasistatic" and start:   # (a resumed run restores its state)
         q0, qd0 = quasistatic_start(system, cfg, profile)
     clock.mark("start_state")
     return _Run(cfg, name, integrator or cfg.solver.integrator, system, ig, t_end, stop_angle,
@@ -164,16 +177,19 @@ def _prepare(cfg: Config, model: str | None, profile: str | None, duration: floa
 
 
 def _integrate(run: _Run, out_dir: Path | None, progress: Progress | None,
-               clock: Clock) -> xr.Dataset:
+               clock: Clock, resume: Checkpoint | None = None) -> xr.Dataset:
     """Integrate ``run``, each chunk of samples made a Dataset once (and with ``out_dir``
-    written once, :class:`PartialSave`); only the reported rows of q and q' are formed."""
+    written once, :class:`PartialSave`, streamed: no sample is kept in memory, and restart
+    files written, :mod:`planetflex.runs.restart`); only the reported rows of q and q' are
+    formed. ``resume``: continue from that restart file (``out_dir`` its folder)."""
     from planetflex.solve.integrator import IntegrationFailure
 
     cfg, system = run.cfg, run.system
     rows = output_rows(system, cfg)
     resampler = copy.deepcopy(drive_flank(system.mesh, run.name, "time-domain tooth loads")[0])
     saver = PartialSave(out_dir, cfg.output.save_every, level=cfg.output.compression,
-                        chunk=run.ig.settings.chunk_size, precision=cfg.output.precision)
+                        chunk=run.ig.settings.chunk_size, precision=cfg.output.precision,
+                        resume=resume.meta if resume is not None else None)
 
     def on_progress(p: Any) -> None:
         if progress is not None:
@@ -189,24 +205,62 @@ def _integrate(run: _Run, out_dir: Path | None, progress: Progress | None,
                                                rows=rows, drive=resampler,
                                                gaps=resampler.has_gaps))
 
+    ck = _checkpointer(run, out_dir, saver)
+    loops: list[Any] = []
+
+    def prepare(loop: Any) -> None:
+        loops.append(loop)
+        if ck is not None:
+            loop.on_state = ck
+            loop.keep_samples = False
+        if resume is not None:
+            loop.start()
+            resume.restore_into(loop)
+            loop.on_state = ck
+            loop.resume_at(int(resume.meta["step"]), loop.n_steps_for(run.t_end),
+                           run.stop_angle)
+
     failure: SimulationError | None = None
     res: Any
     try:
-        res = run.ig.run(run.t_end, q0=run.q0, qd0=run.qd0, stop_angle=run.stop_angle,
-                         progress=on_progress, on_chunk=on_chunk, outputs=(rows.Rq, rows.Rv))
+        with stop_on_signals(ck) if ck is not None else contextlib.nullcontext():
+            res = run.ig.run(run.t_end, q0=run.q0, qd0=run.qd0, stop_angle=run.stop_angle,
+                             progress=on_progress, on_chunk=on_chunk,
+                             outputs=(rows.Rq, rows.Rv), prepare=prepare)
     except IntegrationFailure as exc:
         failure = exc
         res = exc.result
         if res is None:
             raise
+    if ck is not None and loops and failure is None:   # a finished run can be extended
+        ck.meta["complete"] = True
+        ck.write(loops[0], res.counters.steps)
     clock.mark("integrate")
     return _finish(run, res, failure, saver, clock)
 
 
+def _checkpointer(run: _Run, out_dir: Path | None, saver: PartialSave) -> Checkpointer | None:
+    """The restart-file writer of a run with an output folder (None without one, or with
+    ``output.checkpoint_every = 0``); writes ``OUT/input.toml``."""
+    cfg = run.cfg
+    if out_dir is None or cfg.output.checkpoint_every <= 0:
+        return None
+    from planetflex.atomic import write_text_atomic
+    from planetflex.config.io import config_to_toml
+
+    text = config_to_toml(cfg)
+    write_text_atomic(Path(out_dir) / INPUT, text)
+    meta = {"input_sha256": input_hash(text, cfg), "model": run.name,
+            "integrator": run.scheme, "t_end": run.t_end, "stop_angle": run.stop_angle}
+    return Checkpointer(Path(out_dir), cfg.output.checkpoint_every, meta, saver.save_all)
+
+
 def _finish(run: _Run, res: Any, failure: SimulationError | None, saver: PartialSave,
             clock: Clock) -> xr.Dataset:
-    """The joined Dataset with the run's attributes and ``timings``; written when saving;
-    the failure re-raised (an interrupt naming where the samples are)."""
+    """The joined Dataset with the run's attributes and ``timings`` (with an output folder:
+    ``results.nc`` written from the chunk files and opened lazily, so that no step of a
+    long run holds all its samples); the failure re-raised (an interrupt naming where the
+    samples are)."""
     from planetflex.solve.integrator import IntegrationInterrupted
 
     cfg = run.cfg
@@ -215,32 +269,81 @@ def _finish(run: _Run, res: Any, failure: SimulationError | None, saver: Partial
     clock.times["compile"] += c.compile_time
     clock.times.update(start=c.setup_time, steps=c.step_time, results=c.output_time)
     clock.times["other"] = total - c.setup_time - c.compile_time - c.step_time - c.output_time
-    ds = saver.joined()
-    ds.attrs.update(run_attrs(cfg, run.system, res, run.name, run.scheme))
-    ds.attrs["omega_dt_max"] = run.time_step.omega_dt
-    ds.attrs["settle_time"] = settle_time(cfg)
-    ds.attrs["start"] = cfg.solver.start
-    ds.attrs["ramp_time"] = cfg.loads.ramp_time
-    warn = run.time_step.warning(cfg.solver.dt)
-    coast = coast_contact_warning(ds)
-    ds.attrs["warnings"] = "\n".join(w for w in (warn, coast) if w)   # one per line
     interrupted = isinstance(failure, IntegrationInterrupted)
+    attrs = run_attrs(cfg, run.system, res, run.name, run.scheme)
+    attrs.update(omega_dt_max=run.time_step.omega_dt, settle_time=settle_time(cfg),
+                 start=cfg.solver.start, ramp_time=cfg.loads.ramp_time)
     if failure is not None:
-        ds.attrs.update(status="interrupted" if interrupted else "failed", message=str(failure))
+        attrs.update(status="interrupted" if interrupted else "failed",
+                     message=str(failure))
+    warn = run.time_step.warning(cfg.solver.dt)
+    if saver.writer is None:
+        ds = saver.joined()
+        ds.attrs.update(attrs)
+        coast = coast_contact_warning(ds)
+    else:
+        saver.save(force=True)
+        from planetflex.results.io import open_partial
+
+        with open_partial(saver.writer.path) as lazy:
+            coast = coast_contact_warning(lazy) if lazy is not None else ""
+    attrs["warnings"] = "\n".join(w for w in (warn, coast) if w)   # one per line
     clock.mark("join")
-    ds.attrs["timings"] = clock.json()
-    if saver.writer is not None:
-        path = saver.finalize(str(ds.attrs["status"]), str(ds.attrs["message"]),
-                              attrs=dict(ds.attrs))
+    attrs["timings"] = clock.json()
+    if saver.writer is None:
+        ds.attrs.update(attrs)
+    else:
+        path = saver.finalize(str(attrs["status"]), str(attrs["message"]), attrs=attrs)
         clock.mark("write")
-        ds.attrs["timings"] = clock.json()
+        attrs["timings"] = clock.json()
+        from planetflex.results.io import open_lazy
+
+        ds = open_lazy(path) if path is not None else xr.Dataset(attrs=attrs)
+        ds.attrs.update(attrs)
         if failure is not None and interrupted:
-            raise IntegrationInterrupted(
+            err = IntegrationInterrupted(
                 f"{failure.args[0] if failure.args else failure}; the samples so far are "
-                f"in {path} (status interrupted)", None, None, res) from failure
+                f"in {path} (status interrupted)", None, None, res)
+            err.exit_code = getattr(failure, "exit_code", 130)
+            raise err from failure
     if failure is not None:
         raise failure
     return ds
+
+
+def resume_dynamics(out_dir: Path, *, duration: float | None = None,
+                    revolutions: float | None = None, progress: Progress | None = None
+                    ) -> xr.Dataset:
+    """Continue the run whose restart file is ``out_dir/checkpoint.npz`` (module
+    docstring of :mod:`planetflex.runs.restart`), to its own end or, with ``duration`` /
+    ``revolutions``, further (a finished run is extended). Refuses (InputError) when
+    ``out_dir/input.toml`` or the package version differ from the run's."""
+    from threadpoolctl import threadpool_limits
+
+    from planetflex.config import load_config
+
+    out_dir = Path(out_dir)
+    ck = read_checkpoint(out_dir / CHECKPOINT)
+    meta = ck.meta
+    try:
+        text = (out_dir / INPUT).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(INPUT, str(out_dir / INPUT), f"cannot be read ({exc.strerror}): the "
+                         f"run's input is needed to resume it") from None
+    cfg = load_config(out_dir / INPUT)
+    check_resumable(meta, text, cfg, out_dir)
+    if duration is None and revolutions is None:
+        if meta.get("complete"):
+            raise InputError("--duration", None, "the run is complete: give --duration or "
+                             "--revolutions (more than the run's) to extend it")
+        t_end, stop = float(meta["t_end"]), meta["stop_angle"]
+        duration = None if stop is not None else t_end
+        revolutions = None if stop is None else float(stop) / (2.0 * math.pi)
+    with threadpool_limits(limits=1, user_api="blas"):
+        clock = Clock()
+        run = _prepare(cfg, str(meta["model"]), None, duration, revolutions,
+                       str(meta["integrator"]), None, None, None, clock, start=False)
+        return _integrate(run, out_dir, progress, clock, resume=ck)
 
 
 #: coast flanks with less backlash than this [m] get a warning (docs/model.md)

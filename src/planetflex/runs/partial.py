@@ -12,28 +12,37 @@ from planetflex.runs.analysis import join_samples
 
 
 class PartialSave:
-    """Collects the sample chunks of a run: every chunk in memory (:attr:`chunks`, joined
-    into the result at the end) and, with a writer, into the chunk files of
-    ``results.partial/`` at most every ``every`` seconds (a kill leaves whole files for
-    ``planetflex recover``); ``results.nc`` is joined from them by :meth:`finalize` without
-    encoding any sample again (:mod:`planetflex.results.concat`)."""
+    """Collects the sample chunks of a run: without an output folder in memory
+    (:attr:`chunks`, joined into the result at the end); with one, streamed into the chunk
+    files of ``results.partial/`` at most every ``every`` seconds (a kill leaves whole files
+    for ``planetflex resume`` and ``recover``) and never kept: memory does not grow with the
+    run; ``results.nc`` is joined from them by :meth:`finalize` without encoding any sample
+    again (:mod:`planetflex.results.concat`). ``resume``: the metadata of the restart file a
+    run continues from (the chunk files after it are removed, a finished run's results.nc
+    becomes the first chunk again)."""
 
     def __init__(self, out_dir: Path | None, every: float, *, level: int, chunk: int,
-                 precision: str) -> None:
+                 precision: str, resume: dict[str, Any] | None = None) -> None:
         self.chunks: list[xr.Dataset] = []
         self.every = every
         self._pending: list[xr.Dataset] = []
         self._last = time.perf_counter()
         self.writer: Any = None
+        self.samples = 0
         if out_dir is not None:
-            from planetflex.results.io import PartialWriter
+            from planetflex.results.io import PartialWriter, continue_partial
 
-            self.writer = PartialWriter(Path(out_dir) / "results.nc", level=level,
-                                        chunk=chunk, precision=precision)
+            target = Path(out_dir) / "results.nc"
+            if resume is not None:
+                continue_partial(target, int(resume["samples"]), resume["last_sample"])
+                self.samples = int(resume["samples"])
+            self.writer = PartialWriter(target, mode="a" if resume is not None else "w",
+                                        level=level, chunk=chunk, precision=precision)
 
     def add(self, part: xr.Dataset) -> None:
         """One more chunk of samples (written if ``every`` seconds have passed)."""
-        self.chunks.append(part)
+        if self.writer is None:
+            self.chunks.append(part)
         self._pending.append(part)
         self.save()
 
@@ -45,11 +54,17 @@ class PartialSave:
             return
         self.writer.append(self._pending[0] if len(self._pending) == 1
                            else join_samples(self._pending))
+        self.samples += sum(int(p.sizes["time"]) for p in self._pending)
         self._pending.clear()
         self._last = time.perf_counter()
 
+    def save_all(self) -> tuple[int, float | None]:
+        """Write every pending chunk now; (samples on disk, the last one's time)."""
+        self.save(force=True)
+        return self.samples, (self.writer.last_sample if self.writer is not None else None)
+
     def joined(self) -> xr.Dataset:
-        """Every chunk so far as one Dataset."""
+        """Every chunk kept in memory (no output folder) as one Dataset."""
         return join_samples(self.chunks)
 
     def finalize(self, status: str, message: str, attrs: dict[str, Any]) -> Path | None:

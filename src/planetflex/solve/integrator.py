@@ -41,6 +41,7 @@ samples computed so far are kept (and passed to ``on_chunk``); ``run`` raises
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from abc import ABC, abstractmethod
@@ -227,6 +228,13 @@ class IntegrationInterrupted(IntegrationFailure, KeyboardInterrupt):
     exit_code = 130
 
 
+class StopRequested(KeyboardInterrupt):
+    """Raised by a loop callback to stop the run at a step boundary as an interrupt (its
+    message and ``exit_code`` are the interrupt's: 143 for SIGTERM)."""
+
+    exit_code = 130
+
+
 #: IntegrationResult.status of a run stopped by Ctrl-C (-1: failed; 0, 1: completed)
 INTERRUPTED = -2
 
@@ -276,23 +284,33 @@ class Integrator(ABC):
             qd0: FloatArray | None = None, stop_angle: float | None = None,
             on_chunk: ChunkCallback | None = None, progress: ProgressCallback | None = None,
             raise_on_failure: bool = True,
-            outputs: tuple[FloatArray, FloatArray] | None = None) -> IntegrationResult:
+            outputs: tuple[FloatArray, FloatArray] | None = None,
+            prepare: Callable[[_TimeLoop], None] | None = None) -> IntegrationResult:
         """Integrate from ``t0`` to ``t_end`` (or until theta_c has advanced ``stop_angle``).
 
         ``q0``, ``qd0`` default to rest. ``outputs = (Rq, Rv)``: sample only ``y = Rq q`` and
         ``yd = Rv q'`` (rows of physical coordinates, composed with the modes once) instead
-        of q and q'. See the module docstring for the result and failure.
+        of q and q'. ``prepare(loop)``: called with the loop before it runs (the run layer
+        sets its restart-file writer there, or restores it from a restart file). See the
+        module docstring for the result and failure.
         """
         loop = self._loop(t0, t_end, q0, qd0, stop_angle, on_chunk, progress)
         loop.outputs = outputs
+        if prepare is not None:
+            blas = self.settings.blas_threads
+            with threadpool_limits(limits=blas, user_api="blas") if blas is not None \
+                    else contextlib.nullcontext():
+                prepare(loop)
         if self.settings.blas_threads is None:
             result = loop.execute()
         else:   # the step's products are small: threads only add overhead and contention
             with threadpool_limits(limits=self.settings.blas_threads, user_api="blas"):
                 result = loop.execute()
         if result.status == INTERRUPTED:            # never swallowed
-            raise IntegrationInterrupted(loop.failure_message, loop.failure_step,
+            err = IntegrationInterrupted(loop.failure_message, loop.failure_step,
                                          loop.failure_time, result)
+            err.exit_code = loop.exit_code
+            raise err
         if not result.success and raise_on_failure:
             raise IntegrationFailure(loop.failure_message, loop.failure_step,
                                      loop.failure_time, result)
@@ -338,9 +356,22 @@ class _Chunk:
 
 
 class _TimeLoop:
-    """One run of an :class:`Integrator` (state, buffers, callbacks, failure)."""
+    """One run of an :class:`Integrator` (state, buffers, callbacks, failure).
+
+    ``on_state(loop, step)``, if set, is called at the end of every step that filled a
+    chunk of samples (``chunk_size`` samples, passed to ``on_chunk``): a step boundary at a
+    sample number that is a multiple of the chunk size, the same in every run of the input,
+    so that a restored run's chunks (and every product over a chunk's samples) are those
+    of an uninterrupted run. The run layer writes restart files there
+    (:mod:`planetflex.solve.snapshot`); a loop restored from one (:meth:`resume_at`)
+    continues with the step after it.
+    """
 
     step_path = "reference"
+    #: left as a fresh loop has them when a loop is restored (sample buffers: a restart is
+    #: taken right after they were flushed; the samples of earlier chunks: on disk)
+    _snapshot_reset: tuple[str, ...] = ("chunk", "results", "on_chunk", "progress", "on_state", "outputs",
+                       "wall0")
 
     def __init__(self, ig: Integrator, t0: float, t_end: float, q0: FloatArray | None,
                  qd0: FloatArray | None, stop_angle: float | None,
@@ -369,6 +400,33 @@ class _TimeLoop:
         self.outputs: tuple[FloatArray, FloatArray] | None = None
         self.max_res = 0.0
         self.max_pred = 0.0
+        self.on_state: Callable[[_TimeLoop, int], None] | None = None
+        #: keep the samples of every chunk for the result (False: they go to on_chunk only,
+        #: and the result holds none: a run that streams its samples to disk)
+        self.keep_samples = True
+        self.next_step = 1
+        self.resumed = False
+        self.exit_code = 130                  # of an interrupt (StopRequested: its own)
+        self._chunk_done = False
+
+    def n_steps_for(self, t_end: float) -> int:
+        """The number of steps from this loop's start to ``t_end``."""
+        return int(math.floor((float(t_end) - self.t0) / self.ig.settings.dt + 1e-9))
+
+    def resume_at(self, step: int, n_steps: int, stop_angle: float | None) -> None:
+        """Continue a restored loop with step ``step + 1``, to ``n_steps`` or
+        ``stop_angle`` (a longer run than the captured one's extends it)."""
+        if n_steps < step:
+            raise SimulationError(f"the run already has {step} steps, more than the "
+                                  f"{n_steps} asked for")
+        self.next_step = step + 1
+        self.n_steps = n_steps
+        self.stop_angle = stop_angle
+        self.resumed = True
+
+    def flush_samples(self) -> None:
+        """Pass the samples taken so far to ``on_chunk`` (a restart file follows)."""
+        self._flush()
 
     # ------------------------------------------------------------------ start
     def start(self, guard: bool = True) -> None:
@@ -439,25 +497,28 @@ class _TimeLoop:
         """Run the loop; return the (possibly partial) result."""
         s = self.ig.settings
         t = time.perf_counter()
-        self.start()
-        self.counters.setup_time = time.perf_counter() - t
+        if not self.resumed:
+            self.start()
+            self.counters.setup_time = time.perf_counter() - t
         self.chunk = _Chunk(min(s.chunk_size, self.n_steps // s.output_every + 2),
                             self.ig.rows, self.ig.basis.n, self.ns)
-        self._sample(self.t0, float(self.q0[self.ig.problem.theta_index]))
+        if not self.resumed:
+            self._sample(self.t0, float(self.q0[self.ig.problem.theta_index]))
         status, message = 0, "reached t_end"
         wall0 = time.perf_counter()
-        step = 0
+        step = self.next_step - 1
         self.wall0 = wall0
         try:
-            for step in range(1, self.n_steps + 1):
+            for step in range(self.next_step, self.n_steps + 1):
                 t1 = self.t0 + step * s.dt
                 theta_p = self._step(t1)
                 if self._after_step(step, t1, theta_p):
                     status, message = 1, "reached stop_angle"
                     break
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             status = INTERRUPTED
-            self.failure_message = "interrupted by the user"
+            self.failure_message = str(exc) or "interrupted by the user"
+            self.exit_code = getattr(exc, "exit_code", 130)
             self.failure_step = step
             self.failure_time = self.t0 + step * s.dt
             message = f"step {step} (t = {self.failure_time:.6g} s): {self.failure_message}"
@@ -495,6 +556,10 @@ class _TimeLoop:
             self.progress(Progress(step, t1, theta, float(self.phith @ self.X[1]),
                                    step / el if el > 0 else float("nan"),
                                    step / self.n_steps))
+        if self._chunk_done and not (last or stop) and self.step_path == "reference":
+            self._chunk_done = False          # (the compiled loop calls on_state itself)
+            if self.on_state is not None:
+                self.on_state(self, step)
         return stop
 
     @property
@@ -587,6 +652,7 @@ class _TimeLoop:
         if ch.used == ch.t.size:
             self._flush()
             self.chunk = _Chunk(ch.t.size, self.ig.rows, self.ig.basis.n, self.ns)
+            self._chunk_done = True
 
     def _flush(self) -> None:
         ch = self.chunk
@@ -609,7 +675,8 @@ class _TimeLoop:
         part = self._pack(0, "partial", ch.t[:k].copy(), q, qd, ch.theta[:k].copy(),
                           ch.Tin[:k].copy(), ch.TL[:k].copy(), ch.f[:k].copy(),
                           ch.d[:k].copy(), ch.c[:k].copy(), y, yd)
-        self.results.append(part)
+        if self.keep_samples:
+            self.results.append(part)
         ch.used = 0
         if self.on_chunk is not None:
             self.on_chunk(part)
@@ -629,6 +696,12 @@ class _TimeLoop:
 
     def _result(self, status: int, message: str) -> IntegrationResult:
         parts = self.results
+        if not parts:                      # streamed (keep_samples = False): no samples here
+            ch = _Chunk(0, self.ig.rows, self.ig.basis.n, self.ns)
+            n0 = np.zeros((0, 0))
+            y0 = n0 if self.outputs is not None else None
+            return self._pack(status, message, ch.t, n0, n0, ch.theta, ch.Tin, ch.TL, ch.f,
+                              ch.d, ch.c, y0, y0)
         names = ("t", "q", "qd", "theta_mesh", "input_torque", "load_torque", "slice_force",
                  "slice_deflection", "contact")
         arrays: list[FloatArray | None] = [np.concatenate([getattr(p, nm) for p in parts])

@@ -68,6 +68,8 @@ class CompiledLoop(_TimeLoop):
     """One run whose steps the compiled kernel does (module docstring)."""
 
     step_path = "compiled"
+    #: as the reference loop's, and the kernel's structure (built anew from the arrays)
+    _snapshot_reset = (*_TimeLoop._snapshot_reset, "kstate")
 
     def start(self, guard: bool = True) -> None:
         """As the reference, then one slice-state buffer (the kernel evaluates into it) and
@@ -101,7 +103,8 @@ class CompiledLoop(_TimeLoop):
         ci = np.zeros(10, dtype=np.int64)
         ci[[sk.ROWS, sk.OUT_EVERY, sk.PROG_EVERY, sk.VERIFY, sk.CONTACT_LOSS,
             sk.MAX_CONTACT_IT, sk.MAX_LOAD_IT, sk.N_STEPS, sk.MESH_MODE, sk.LAW_KIND]] = (
-            ig.rows, s.output_every, s.progress_every if self.progress is not None else 0,
+            ig.rows, s.output_every,
+            s.progress_every if self.progress is not None else 0,
             s.verify_pairs_every, s.contact_loss, s.max_contact_iterations,
             s.max_load_iterations, self.n_steps, mesh_mode, kind)
         xs = xs if xs.size >= 2 else np.zeros(2)
@@ -223,18 +226,26 @@ class CompiledLoop(_TimeLoop):
         """Run the loop (as :meth:`_TimeLoop.execute`, the steps compiled)."""
         s = self.ig.settings
         t = time.perf_counter()
-        self.start()                                  # (with the sample chunk)
-        self.counters.setup_time = time.perf_counter() - t - self.counters.compile_time
-        self._sample(self.t0, float(self.q0[self.ig.problem.theta_index]))
+        if self.resumed:                              # restored: fresh buffers, same state
+            self.chunk = self._new_chunk()
+            self.kstate = None
+            self.ic[sk.N_STEPS] = self.n_steps
+            self.fixed["cf"][sk.STOP] = math.inf if self.stop_angle is None \
+                else float(self.stop_angle)
+        else:
+            self.start()                              # (with the sample chunk)
+            self.counters.setup_time = time.perf_counter() - t - self.counters.compile_time
+            self._sample(self.t0, float(self.q0[self.ig.problem.theta_index]))
         status, message = 0, "reached t_end"
         wall0 = time.perf_counter()
         self.wall0 = wall0
         try:
-            status, message = self._run()
-        except KeyboardInterrupt:
+            status, message = self._run(resume=self.resumed)
+        except KeyboardInterrupt as exc:
             step = int(self.ic[sk.STEP]) + 1
             status = INTERRUPTED
-            self.failure_message = "interrupted by the user"
+            self.failure_message = str(exc) or "interrupted by the user"
+            self.exit_code = getattr(exc, "exit_code", 130)
             self.failure_step = step
             self.failure_time = self.t0 + step * s.dt
             message = f"step {step} (t = {self.failure_time:.6g} s): {self.failure_message}"
@@ -283,13 +294,16 @@ class CompiledLoop(_TimeLoop):
         c.compiled_steps = int(ic[sk.N_KERNEL])
         c.step_exits = self.exits
 
-    def _run(self) -> tuple[int, str]:
-        """The event loop around the kernel; returns (status, message)."""
+    def _run(self, resume: bool = False) -> tuple[int, str]:
+        """The event loop around the kernel (``resume``: from a restored state, where the
+        last one stopped); returns (status, message)."""
         ic = self.ic
         s = self.ig.settings
-        self._fill_block(1)
-        ic[sk.PHASE] = sk.PH_START
+        if not resume:
+            self._fill_block(1)
+            ic[sk.PHASE] = sk.PH_START
         self._to_kernel()
+        full = False
         while True:
             ev = sk.advance(self._kernel_state())
             self._from_kernel()
@@ -324,6 +338,7 @@ class CompiledLoop(_TimeLoop):
                     self._flush()
                     self.chunk = self._new_chunk()
                     self.kstate = None
+                    full = True
                 if self.progress is not None and done % s.progress_every == 0:
                     self._call_progress(done)
                 if ev == sk.EV_STOP:
@@ -336,6 +351,14 @@ class CompiledLoop(_TimeLoop):
                 self._flush()
                 self.chunk = self._new_chunk()
                 self.kstate = None
+                full = True
+            if self._chunk_done:                         # filled by a reference step
+                self._chunk_done = False
+                self.kstate = None
+                full = True
+            if full and self.on_state is not None:       # a chunk boundary (_TimeLoop)
+                self.on_state(self, int(ic[sk.STEP]))
+            full = False
             self._to_kernel()
 
     def _exit(self, step: int, count: bool) -> None:
