@@ -163,3 +163,53 @@ def test_no_restart_file_is_one_line(tmp_path: Path) -> None:
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1 and "restart file" in res.stderr
     assert os.listdir(tmp_path) == []
+
+
+def test_a_full_disk_keeps_the_previous_restart_file(
+        tmp_path: Path, uninterrupted: xr.Dataset, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An injected ENOSPC while the second restart file is written: the run stops with one
+    line naming the file and saying the previous one is intact; resumed from that one (a
+    chunk file written after it is dropped), the result is the uninterrupted run's."""
+    import errno
+
+    from planetflex import atomic
+    from planetflex.errors import OutputError
+
+    real = atomic._open_temporary
+    writes = {"n": 0}
+
+    class Full:
+        def __init__(self, path: Path) -> None:
+            self.fh = real(path)
+
+        def write(self, data: bytes) -> int:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        def __getattr__(self, name: str) -> object:
+            return getattr(self.fh, name)
+
+        def __enter__(self) -> Full:
+            return self
+
+        def __exit__(self, *exc: object) -> None:
+            self.fh.close()
+
+    def opener(path: Path) -> object:
+        if CHECKPOINT in path.name:
+            writes["n"] += 1
+            if writes["n"] == 2:
+                return Full(path)
+        return real(path)
+
+    monkeypatch.setattr(atomic, "_open_temporary", opener)
+    out = tmp_path / "full-disk"
+    with pytest.raises(OutputError) as info:
+        run_dynamics(load_config(None, OVER), out_dir=out)
+    msg = str(info.value)
+    assert CHECKPOINT in msg and "no space left on device" in msg and "intact" in msg
+    assert "\n" not in msg
+    monkeypatch.undo()
+    meta = read_checkpoint(out / CHECKPOINT, state=False).meta
+    assert meta["step"] == 2047 and len(list((out / "results.partial").glob("*.nc"))) == 2
+    resume_dynamics(out)
+    _same(io.read_dataset(out / "results.nc"), uninterrupted)
