@@ -48,8 +48,16 @@ def head(ds: xr.Dataset, dim: str) -> Head:
     """The :class:`Head` of a chunk Dataset ``ds`` (as written: prepared and in its
     storage precision)."""
     big = [str(n) for n, v in ds.data_vars.items() if _big(v, dim)]
-    return Head(size=int(ds.sizes[dim]), small=ds.drop_vars(big).load(),
-                big={n: ds[n].variable[:0] for n in big})
+    # the large arrays' zero-sample stand-ins own their (empty) data: a view [:0] would keep
+    # the chunk's whole array alive, and memory would grow with the run (issue 15)
+    # and the small ones are copied (a 1-D variable can be a column view of the chunk's
+    # output rows); the attributes (the input file among them) are the last part's only
+    small = ds.drop_vars(big).copy(deep=True).load()
+    small.attrs = {}
+    return Head(size=int(ds.sizes[dim]), small=small,
+                big={n: xr.Variable(ds[n].dims, np.empty((0, *ds[n].shape[1:]),
+                                                         ds[n].dtype),
+                                    ds[n].attrs, ds[n].encoding) for n in big})
 
 
 def _read_heads(parts: list[Path], dim: str) -> list[Head]:
@@ -85,6 +93,9 @@ def concatenate(parts: list[Path], path: str | os.PathLike[str], dim: str, chunk
     coords = {str(c): joined[c].variable for c in joined.coords}
     ds = xr.Dataset(data, coords=coords)
     ds.attrs = dict(smalls[-1].attrs)
+    if not ds.attrs:                     # heads kept by the writer hold no attributes
+        with xr.open_dataset(parts[-1], engine=ENGINE) as last:
+            ds.attrs = dict(last.attrs)
     ds.attrs.update(attrs)
     ready = prepared(ds)
     out = Path(path)
