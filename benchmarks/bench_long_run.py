@@ -7,13 +7,13 @@ process (``os.wait4``), wall time, results size, restart files written. The samp
 to ``results.partial/`` and are joined chunk by chunk; the summary reads the results file
 lazily (dask), so the peak should not grow with N.
 
-``kill``: a run of ``--revolutions N`` is killed with SIGKILL once its restart file is past
-``--kill-at`` of the run, then ``planetflex resume`` finishes it: wall time and peak memory
-of both parts, the restart file's size and the revolutions redone (the work since the last
-restart file).
+``kill``: a run of ``--revolutions N`` (or ``--history S``: S seconds of a synthetic
+torque history, ``loads.profile = "file"``; 600 s is about 125 revolutions) is killed with
+SIGKILL once its restart file is past ``--kill-at`` of the run, then ``planetflex resume``
+finishes it: wall time and peak memory of both parts and the restart file's size.
 
 Usage: ``python benchmarks/bench_long_run.py rss --revolutions 1 20 [--repeat 2]``,
-``python benchmarks/bench_long_run.py kill --revolutions 125 --kill-at 0.5``; ``--save NAME``
+``python benchmarks/bench_long_run.py kill --history 600 --kill-at 0.5``; ``--save NAME``
 writes benchmarks/results/NAME.json.
 """
 
@@ -48,10 +48,21 @@ def _size(folder: Path) -> float:
     return sum(p.stat().st_size for p in folder.rglob("*") if p.is_file()) / 1e6
 
 
+def step_input(base: Path, step: str = "compiled") -> Path:
+    """The committed input with ``solver.step`` set (``auto`` would compile the step only
+    for runs of 200,000 steps or more: runs of different lengths would then differ in what
+    they hold in memory, the compiled code among it)."""
+    text = INPUT.read_text()
+    assert "\n[solver]\n" in text
+    path = base / f"input_{step}.toml"
+    path.write_text(text.replace("\n[solver]\n", f'\n[solver]\nstep = "{step}"\n'))
+    return path
+
+
 def run(revs: float, out: Path) -> dict[str, Any]:
     """One RM run of ``revs`` revolutions; its figures."""
-    args = [EXE, "run", str(INPUT), "--model", "rm", "--revolutions", str(revs), "--no-plots",
-            "--out", str(out), "--json"]
+    args = [EXE, "run", str(step_input(out.parent)), "--model", "rm", "--revolutions",
+            str(revs), "--no-plots", "--out", str(out), "--json"]
     load0 = load()
     t = time.perf_counter()
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -95,14 +106,50 @@ def _restart_time(folder: Path) -> float:
         return -1.0
 
 
-def bench_kill(revs: float, kill_at: float, base: Path) -> dict[str, Any]:
+def history_input(base: Path, seconds: float) -> Path:
+    """The committed input driven by a synthetic wind-turbine torque history of
+    ``seconds`` s (``loads.profile = "file"``, a CSV at the 6.25 ms of an OpenFAST output,
+    in units of T0): a 0.05 Hz swell of 8 %, a 0.3 Hz gust component of 4 % and
+    low-passed noise of 3 %, seeded; the compiled step."""
+    import numpy as np
+
+    t = np.arange(0.0, seconds + 1.0, 0.00625)
+    rng = np.random.default_rng(15)
+    noise = np.convolve(rng.standard_normal(t.size), np.ones(160) / 160.0, mode="same")
+    q = (1.0 + 0.08 * np.sin(2 * np.pi * 0.05 * t) + 0.04 * np.sin(2 * np.pi * 0.3 * t + 1.0)
+         + 0.03 * noise / noise.std())
+    csv = base / "torque_history.csv"
+    rows = (f"{a:.5f},{b:.6f}" for a, b in zip(t, q, strict=True))
+    csv.write_text("time,torque\n" + "\n".join(rows))
+    text = step_input(base).read_text()
+    old = 'profile = "constant"'
+    assert old in text
+    return _write(base / "input_history.toml", text.replace(
+        old, f'profile = "file"\nprofile_file = "{csv}"\nprofile_units = "T0"'))
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+def bench_kill(revs: float, kill_at: float, base: Path, history: float | None
+               ) -> dict[str, Any]:
+    """A run of ``revs`` revolutions (or, with ``history``, of that many seconds of a
+    torque history) killed once its restart file is past ``kill_at`` of it, resumed."""
     out = base / "killed"
-    args = [EXE, "run", str(INPUT), "--model", "rm", "--revolutions", str(revs), "--no-plots",
-            "--out", str(out), "--json"]
     from planetflex.config import load_config
 
-    cfg = load_config(INPUT)
-    expected = 2 * math.pi * revs / cfg.loads.rated_carrier_speed
+    if history is not None:
+        cfg_file = history_input(base, history)
+        span = ["--duration", str(history)]
+        expected = history
+    else:
+        cfg_file = step_input(base)
+        span = ["--revolutions", str(revs)]
+        expected = 2 * math.pi * revs / load_config(INPUT).loads.rated_carrier_speed
+    args = [EXE, "run", str(cfg_file), "--model", "rm", *span, "--no-plots", "--out",
+            str(out), "--json"]
     load0 = load()
     t = time.perf_counter()
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -136,6 +183,8 @@ def main() -> None:
     ap.add_argument("--revolutions", type=float, nargs="+", default=[1.0, 20.0])
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--kill-at", type=float, default=0.5)
+    ap.add_argument("--history", type=float, default=None,
+                    help="kill: drive the run by a synthetic torque history of this many s")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--save", default=None)
     ap.add_argument("--keep", default=None, help="folder for the runs (default: temporary)")
@@ -146,7 +195,7 @@ def main() -> None:
         if a.mode == "rss":
             res = bench_rss(a.revolutions, a.repeat, base)
         else:
-            res = bench_kill(a.revolutions[-1], a.kill_at, base)
+            res = bench_kill(a.revolutions[-1], a.kill_at, base, a.history)
         res["disk_mb"] = _size(base)
     emit({"benchmark": f"long_run_{a.mode}", "machine": machine(), "input": INPUT.name,
           **res}, a.json, a.save)
