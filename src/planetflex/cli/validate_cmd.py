@@ -40,7 +40,8 @@ def register(app: typer.Typer) -> None:
             "coarse CI meshes and the static rows only (Table 2, Figs. 13/14, Tables 4/5, "
             "Fig. 18)")),
         only: str | None = typer.Option(None, "--only", help=(
-            "comma list of families: table2, stiffness, table5, table4, fig18, fig28, table6")),
+            "comma list of families: table2, stiffness, table5, table4, fig18, fig17, fig24, "
+            "fig19_27, fig28, fig29_35, table6")),
         out: Path = typer.Option(Path("results/validate"), "--out", help=(
             "output folder (report.md, validate.json)")),
         as_json: bool = typer.Option(False, "--json", help="one JSON object on stdout"),
