@@ -99,3 +99,30 @@ def test_coast_flank_impacts_converge_with_dt() -> None:
     peaks = [float(_coast_start(dt, {"gears.stiffness.slices": 20}).coast_slice_force.max())
              for dt in (3e-5, 1e-5)]
     assert peaks[0] > 0.0 and peaks[0] == pytest.approx(peaks[1], rel=0.1)
+
+
+def test_validate_fig17_fig24_rows(qs: xr.Dataset) -> None:
+    """The validate rows of Figs. 17 and 24 on the same coarse sweep (issue 14): order Np
+    dominant at every angle (measured >= 6.5 x the next order on the default meshes), lobes
+    advancing 1 rad per rad of carrier (measured 1.0000), tooth 1's dominant order Np per
+    revolution. Mutations: the ring mirrored (u_y -> -u_y: a pentagram turning against the
+    carrier) gives slope -1 and 'differs: unexplained'; the teeth shuffled destroys the order
+    (the shape row fails); Np = 4 asked fails both order rows."""
+    from planetflex.validation import ringshape
+
+    shape, turn = ringshape.shape_rows(qs, 5)
+    assert shape.verdict == "agrees" and shape.value >= ringshape.DOMINANCE, shape
+    assert turn.verdict == "agrees" and turn.value == pytest.approx(1.0, abs=0.05), turn
+    assert ringshape.tooth_order_row(qs, 5).verdict == "agrees"
+    mirrored = qs.copy()
+    u = qs.ring_tooth_displacement.values.copy()
+    u[..., 1] *= -1.0
+    mirrored["ring_tooth_displacement"] = (qs.ring_tooth_displacement.dims, u)
+    # the mirror also moves tooth j to -phi_j: renumber so that tooth j sits at phi_j again
+    mirrored = mirrored.isel(ring_tooth=(-np.arange(u.shape[1])) % u.shape[1])
+    bad = ringshape.shape_rows(mirrored, 5)[1]
+    assert bad.verdict == "differs: unexplained" and bad.value == pytest.approx(-1.0, abs=0.05)
+    shuffled = qs.isel(ring_tooth=np.random.default_rng(1).permutation(u.shape[1]))
+    assert ringshape.shape_rows(shuffled, 5)[0].verdict == "differs: unexplained"
+    assert ringshape.shape_rows(qs, 4)[0].verdict == "differs: unexplained"
+    assert ringshape.tooth_order_row(qs, 4).verdict == "differs: unexplained"

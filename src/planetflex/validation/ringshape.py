@@ -111,18 +111,19 @@ def tooth_order_row(qs: xr.Dataset, planets: int) -> Row:
 
 def tooth_spectrum_row(dyn: xr.Dataset, planets: int) -> Row:
     """Fig. 24 over one revolution of dynamics: the largest line of tooth 1's u_r (mean
-    removed, Hann) at Np f_c within one bin (the five peaks per revolution). The content above
+    removed, Hann) at Np f_c within half a bin (the five peaks per revolution; the bin of one
+    revolution is f_c, so the neighbouring orders Np +- 1 fail). The content above
     f_m / 2 is reported (its largest line off the harmonics of Np f_c and the f_m line) but
     given no verdict: a ring tooth meshes only while a planet passes it, so its response
     above f_m / 2 is the harmonics of that passing pulse."""
     t = np.asarray(dyn["time"].values, dtype=float)
     ur = radial(dyn)[:, 0]
-    f, a = metrics.amplitude_spectrum(ur, float(np.median(np.diff(t))))
+    f, a = metrics.amplitude_spectrum(ur, float(np.median(np.diff(t))), remove_mean=True)
     fm = metrics.mesh_frequency(dyn)
     fp = planets * fm / metrics.ring_teeth(dyn)                      # Np f_c
     bin_hz = 1.0 / (t[-1] - t[0])
     low = float(f[np.argmax(a)])
-    ok = abs(low - fp) <= 1.01 * bin_hz
+    ok = abs(low - fp) <= 0.5 * bin_hz
     off = (f > 0.5 * fm) & (np.abs(f - fp * np.rint(f / fp)) > 1.01 * bin_hz)
     hi = (f > 0.5 * fm)
     at_fm = float(a[np.argmin(np.abs(f - fm))])
@@ -134,7 +135,7 @@ def tooth_spectrum_row(dyn: xr.Dataset, planets: int) -> Row:
         f"above f_m/2 largest {1e6 * float(a[hi].max()):.3f} um (harmonics of Np f_c), off "
         f"them {1e6 * float(a[off].max()):.3f} um, at f_m {1e6 * at_fm:.4f} um; radial, "
         f"RFCDM, one revolution of dynamics from the quasi-static start, bin {bin_hz:.3f} Hz",
-        f"{low - fp:+.3f} Hz", "largest line within one bin of Np f_c (the high-frequency "
+        f"{low - fp:+.3f} Hz", "largest line within half a bin of Np f_c (the high-frequency "
         "part reported, no verdict)", "agrees" if ok else "differs: unexplained",
         "five peaks per revolution as the paper's" if ok else "the largest line is not at "
         "Np f_c", "quasistatic", fp, low)

@@ -32,7 +32,7 @@ RESOLUTION = 0.02
 #: the sun's u_eq counts as its axial float above this axial share (both models)
 AXIAL = 0.99
 PARTS: tuple[tuple[str, str, dict[str, int], str], ...] = (
-    ("sun", "sun_displacement", {}, "Fig. 29"),
+    ("the sun", "sun_displacement", {}, "Fig. 29"),
     ("planet 1", "planet_displacement", {"planet": 0}, "Fig. 30"),
     ("ring tooth 1", "ring_tooth_displacement", {"ring_tooth": 0}, "Fig. 31"),
     ("ring hole 1", "ring_hole_displacement", {"hole": 0}, "Fig. 32"))
@@ -69,7 +69,7 @@ def displacement_rows(rf: xr.Dataset, rm: xr.Dataset, times: Sequence[float],
         more = drop["RFCDM"] > drop["RM"] * (1 + RESOLUTION)
         reason = "falls in both, by more in RFCDM" if falls and more else ""
         verdict: Verdict = "agrees" if falls and more else "differs: unexplained"
-        if falls and not more and name == "sun":
+        if falls and not more and name == "the sun":
             ax = (_axial_share(rf, w["rated"]), _axial_share(rm, w["rated"]))
             if min(ax) >= AXIAL:
                 verdict = "differs: explained"
@@ -79,7 +79,7 @@ def displacement_rows(rf: xr.Dataset, rm: xr.Dataset, times: Sequence[float],
         if not reason:
             reason = "no fall in the dip" if not falls else "the RM falls as much or more"
         rows.append(Row(
-            "torque", f"{fig} dip: u_eq of the {name}",
+            "torque", f"{fig} dip: u_eq of {name}",
             "reduced by the dip, more remarkably in RFCDM than RM (section 4.3.2, Figs. "
             "29-32)", "; ".join(f"{m} {1e6 * a:.2f} -> {1e6 * b:.2f} um" for m, (a, b)
                                 in v.items()) + f" (mean u_eq rated {_fmt(w['rated'])}, "
