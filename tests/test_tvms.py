@@ -206,41 +206,57 @@ def test_evaluator_matches_interp_and_allocates_nothing(sp_curve):
     assert peak - before < 4096           # one temporary of s would be 160 kB
 
 
+#: ISO 6336-1 (method B): c' = c'th CM CR CB cos(beta) with CM = 0.8, the standard's
+#: empirical reduction of the theoretical single stiffness to measured values (solid blanks)
+ISO_CM = 0.8
+
+
 def _band(stage, mesh_name, gears, ring_foundation):
+    """(single-pair max / c' b, cycle mean / c_gamma_alpha b, cycle mean / single-pair max,
+    ISO 6336-1 method B: c_gamma_alpha / c' = 0.75 eps_alpha + 0.25)."""
     iso = mesh_iso_stiffness(stage.mesh(mesh_name), gears.rack.dedendum_coefficient)
     curve = single_pair_curve(stage, mesh_name, gears, ring_foundation=ring_foundation)
     b = stage.face_width
-    single = curve.maximum * b / (iso.si(iso.c_single) * b)
-    mean = mean_mesh_stiffness(stage, mesh_name, gears, ring_foundation=ring_foundation) / (
-        iso.si(iso.c_gamma_alpha) * b)
-    return single, mean
+    k_max = curve.maximum * b
+    k_mean = mean_mesh_stiffness(stage, mesh_name, gears, ring_foundation=ring_foundation)
+    iso_ratio = 0.75 * stage.mesh(mesh_name).contact_ratio_transverse + 0.25
+    return (k_max / (iso.si(iso.c_single) * b), k_mean / (iso.si(iso.c_gamma_alpha) * b),
+            k_mean / k_max, iso_ratio)
 
 
-@pytest.mark.parametrize("case,mesh_name,foundation,expected", [
-    ("fig13", "sun_planet", "none", (1.311, 1.276)),
-    ("ref", "sun_planet", "none", (1.178, 1.125)),
-    ("ref", "ring_planet", "internal", (1.136, 1.099)),
+@pytest.mark.parametrize("case,mesh_name,foundation,tol_single", [
+    ("fig13", "sun_planet", "none", 0.12),            # measured +4.8 %
+    ("ref", "sun_planet", "none", 0.15),              # measured -5.8 %
+    ("ref", "ring_planet", "internal", 0.23),         # measured -9.1 %
 ])
-def test_iso6336_sanity_band(stage, case, mesh_name, foundation, expected):
+def test_iso6336_sanity_band(stage, case, mesh_name, foundation, tol_single):
     """DESIGN.md 3.5: single-pair max within 0.8-1.5 c' b and mean within 0.8-1.5 c_ga b
-    (ISO 6336-1 method B; ISO's CM = 0.8 is an empirical reduction, so the PEM sits above).
-    The ratios are stated in docs/stiffness.md (``expected``, to 1e-3)."""
+    (ISO 6336-1 method B). Then against ISO itself, not against this code's earlier output:
+    (1) the PEM is a theoretical elastic model, so its single-pair maximum is compared with
+    ISO's theoretical single stiffness c'th CR CB cos(beta) b = c' b / CM, to about 2.5 x
+    the measured deviation (``tol_single``: ISO's q' is a fit, the PEM another model);
+    (2) the cycle mean over the single-pair maximum of the sliced curve against ISO's
+    c_gamma_alpha / c' = 0.75 eps_alpha + 0.25 (measured -2.6 %, -4.4 %, -3.3 %)."""
     g = fig13_gears() if case == "fig13" else REF
     st = stage_geometry(g) if case == "fig13" else stage
-    single, mean = _band(st, mesh_name, g, foundation)
+    single, mean, mean_over_max, iso_ratio = _band(st, mesh_name, g, foundation)
     assert 0.8 <= single <= 1.5 and 0.8 <= mean <= 1.5
-    assert single == pytest.approx(expected[0], abs=1.5e-3)
-    assert mean == pytest.approx(expected[1], abs=1.5e-3)
+    assert abs(single * ISO_CM - 1) <= tol_single, single * ISO_CM
+    assert abs(mean_over_max / iso_ratio - 1) <= 0.1, mean_over_max / iso_ratio
 
 
 def test_rfcdm_ring_variant_is_reported_stiffer(stage):
     """Without the internal foundation term (RFCDM: the FE rim adds it) the ring mesh is
-    stiffer than the RM/LPM variant; its ratios (above the band) are stated in the docs."""
-    s_none, m_none = _band(stage, "ring_planet", REF, "none")
-    s_int, m_int = _band(stage, "ring_planet", REF, "internal")
+    stiffer than the RM/LPM variant, and its single-pair curve keeps ISO 6336-1's
+    c_gamma_alpha / c' = 0.75 eps_alpha + 0.25 as the cycle-mean / maximum ratio (measured
+    -4.3 %; `internal` -3.3 %). Its single-pair maximum lies 31 % above ISO's theoretical
+    c'th CR CB cos(beta) b, which holds a gear body: the rigid rim has no foundation
+    compliance (the FE ring adds it back), while `internal` lies 9 % below."""
+    s_none, m_none, r_none, iso_ratio = _band(stage, "ring_planet", REF, "none")
+    s_int, m_int, _, _ = _band(stage, "ring_planet", REF, "internal")
     assert s_none > s_int and m_none > m_int
-    assert s_none == pytest.approx(1.636, abs=1.5e-3)
-    assert m_none == pytest.approx(1.566, abs=1.5e-3)
+    assert abs(r_none / iso_ratio - 1) <= 0.1, r_none / iso_ratio   # measured -4.3 %
+    assert s_none * ISO_CM > 1.0 > s_int * ISO_CM                    # measured 1.309 / 0.909
 
 
 # ----------------------------------------------------------------------------- CLI
