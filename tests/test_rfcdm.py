@@ -79,18 +79,36 @@ def _coast_start(dt: float, mesh: dict[str, object]) -> xr.Dataset:
     return run_dynamics(cfg, "rfcdm", duration=0.006)
 
 
-def test_coast_flank_rattle_runs() -> None:
+@pytest.fixture(scope="module")
+def coast_rattle() -> xr.Dataset:
+    """Both flanks, 5 um allowances, from rest on the coarse mesh, dt = 3e-5 s."""
+    return _coast_start(3e-5, COARSE)
+
+
+def test_coast_flank_rattle_runs(coast_rattle: xr.Dataset) -> None:
     """Both flanks, 5 um allowances (9.4 um backlash), from rest: the start-up rattles the
     planets between drive and coast flanks; the active-set iteration settles every step (it
     cycled at a slice whose pinning force had been promoted, before the once-per-step rule)
     and the coast flanks carry load, never tension."""
-    ds = _coast_start(3e-5, COARSE)
+    ds = coast_rattle
     assert ds.attrs["status"] == "completed" and ds.attrs["max_residual"] <= 1e-8
     assert float(ds.coast_slice_force.max()) > 0.0
     assert float(ds.coast_slice_force.min()) >= 0.0 and float(ds.slice_force.min()) >= 0.0
 
 
-@pytest.mark.slow
+def test_coast_flank_impacts_converge_with_dt_on_the_coarse_mesh(coast_rattle: xr.Dataset
+                                                                  ) -> None:
+    """The only guard in make test against held-slice force spikes (issue 12): the same
+    start on the coarse CI mesh, the peak coast slice force the same at dt = 3e-5 s and
+    1e-5 s (the same sampled instants). Measured 64.96 / 64.93 kN (4.6e-4 apart). With the
+    upper limit of a held slice's force removed (``contact.PROMOTE_ABOVE = inf``) the
+    3e-5 s run takes 2324 kN for a step (1e-5 s: 64.9 kN), as the default mesh did."""
+    peaks = [float(ds.coast_slice_force.max())
+             for ds in (coast_rattle, _coast_start(1e-5, COARSE))]
+    assert peaks[0] > 0.0 and peaks[0] == pytest.approx(peaks[1], rel=2e-3)   # measured 4.6e-4
+
+
+@pytest.mark.slow  # make test-all: a cold FE cache builds the default ring and carrier
 def test_coast_flank_impacts_converge_with_dt() -> None:
     """The same on the default FE mesh: the peak coast slice force is the same at
     dt = 3e-5 s and 1e-5 s (measured 54.0 / 54.0 kN). Held slices whose pinning force far
