@@ -21,13 +21,20 @@ from planetflex.studies.cases import TABLE6
 from planetflex.validation import table6
 from planetflex.validation.rows import relative_row
 
-#: the coarse CI carrier of tests/test_rfcdm.py with the default ring (both in the shared
-#: cache). The coarse CI ring (0.25 / 0.06 m) is not fit for this trend: with it, A2 gives
-#: max K_gamma 1.0086 against A0's 1.0024 (5 angles; default ring 1.0026 vs 1.0032), the
-#: order reversed, while its free frequencies match the default ring's to 0.2 %
+#: the coarse CI carrier of tests/test_rfcdm.py with the default ring mesh. The coarse CI
+#: ring (0.25 / 0.06 m) is not fit for this trend: with it, A2 gives max K_gamma 1.0086
+#: against A0's 1.0024 (5 angles; default ring 1.0026 vs 1.0032), the order reversed, while
+#: its free frequencies match the default ring's to 0.2 %. Both parts statically condensed
+#: (fe.modes = 0, no residual vectors): a quasi-static solve loads the parts at their
+#: masters only, where static condensation is exact, so K_gamma is the Craig-Bampton
+#: parts' (measured equal to 4e-13) at half the cold build (the default ring: 204 s against
+#: 428 s of condensation at load 4-5; no interior eigenproblem)
 COARSE_TOML = """
 [gears.stiffness]
 slices = 10
+[fe]
+modes = 0
+residual_vectors = 0
 [fe.carrier.mesh]
 size = 0.2
 seat_size = 0.1
@@ -93,15 +100,16 @@ def test_validate_bad_family_is_one_line(capsys: pytest.CaptureFixture[str]) -> 
     assert len(err) == 1 and "--only" in err[0]
 
 
-# in make test (issue 14 asks one real-model Table 6 trend in CI): 473 s with a cold FE cache,
-# most of it the default ring's condensation (the coarse CI ring reverses the A trend)
+# in make test (issue 14 asks one real-model Table 6 trend in CI): with a cold FE cache most
+# of it is the default ring's static condensation (the coarse CI ring reverses the A trend)
 def test_table6_trend_real_model_quasistatic(tmp_path: Path,
                                              capsys: pytest.CaptureFixture[str]) -> None:
-    """Real RFCDM on the coarse CI meshes, 5 quasi-static angles over a revolution, through
-    ``planetflex study``: the paper's trends A0 > A2 > A4 and C1 > C0 (= A0) of max K_gamma
-    hold beyond the resolution (2 % of K_gamma - 1), and report.md states them. Measured: A0
-    1.00319, A2 1.00260, A4 1.00173, C1 1.00682 (steps of 19 %, 33 % and 53 % of the excess;
-    default meshes, 25 angles: 1.00279, 1.00236, 1.00162, C1 1.01078)."""
+    """Real RFCDM (default ring mesh, coarse CI carrier, both statically condensed), 5
+    quasi-static angles over a revolution, through ``planetflex study``: the paper's trends
+    A0 > A2 > A4 and C1 > C0 (= A0) of max K_gamma hold beyond the resolution (2 % of
+    K_gamma - 1), and report.md states them. Measured: A0 1.00319, A2 1.00260, A4 1.00173,
+    C1 1.00682 (steps of 19 %, 33 % and 53 % of the excess; the same with Craig-Bampton
+    parts to 4e-13; default meshes, 25 angles: 1.00279, 1.00236, 1.00162, C1 1.01078)."""
     cfg = tmp_path / "coarse.toml"
     cfg.write_text(COARSE_TOML)
     out = tmp_path / "s"
