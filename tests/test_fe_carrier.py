@@ -19,7 +19,7 @@ from planetflex.errors import InputError
 from planetflex.fe import cache
 from planetflex.fe.carrier_modes import carrier_table4
 from planetflex.fe.component import to_component
-from planetflex.fe.part import condense, condensed_part, full_model, part_key
+from planetflex.fe.part import condense, condensed_part, full_model, is_cached, part_key
 from planetflex.fe.report import component_modes, pin_deflection
 
 COARSE = {"fe.carrier.mesh.size": 0.16, "fe.carrier.mesh.seat_size": 0.08}
@@ -45,7 +45,33 @@ def model(cfg):  # noqa: ANN001, ANN201
 
 
 @pytest.fixture(scope="module")
-def pins(cfg, model):  # noqa: ANN001, ANN201
+def build_log(cfg, model):  # noqa: ANN001, ANN201
+    """The messages of the ``planetflex.fe`` logger while this module's empty cache folder
+    gets its carrier: the one condensation of the module (a second build only to watch it
+    log would cost as much again)."""
+    import logging
+
+    records: list[logging.LogRecord] = []
+
+    class _Keep(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            records.append(record)
+
+    log = logging.getLogger("planetflex.fe")
+    handler, level = _Keep(level=logging.INFO), log.level
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
+    try:
+        assert not is_cached(cfg, "carrier")                    # a build, not a cache hit
+        condensed_part(cfg, "carrier", model=model)
+    finally:
+        log.removeHandler(handler)
+        log.setLevel(level)
+    return [r.getMessage() for r in records]
+
+
+@pytest.fixture(scope="module")
+def pins(cfg, model, build_log):  # noqa: ANN001, ANN201
     return pin_deflection(cfg, force=1.0e6, model=model)
 
 
@@ -64,7 +90,7 @@ def test_pins_deflect_against_the_carrier_rotation_and_match_full_fe(pins) -> No
     np.testing.assert_allclose(tilt, tilt_fe, rtol=1e-5)
 
 
-def test_carrier_masters_and_component(cfg) -> None:  # noqa: ANN001
+def test_carrier_masters_and_component(cfg, build_log) -> None:  # noqa: ANN001
     part = condensed_part(cfg, "carrier")
     assert part.names == ("input", "upwind", "downwind", "pin.1", "pin.2", "pin.3", "pin.4",
                           "pin.5")
@@ -80,8 +106,8 @@ def test_carrier_masters_and_component(cfg) -> None:  # noqa: ANN001
         np.linalg.norm(comp.rotation_z)
 
 
-def test_cache_roundtrip_and_key(cfg) -> None:  # noqa: ANN001
-    first = condensed_part(cfg, "carrier")        # built by the pin test or loaded
+def test_cache_roundtrip_and_key(cfg, build_log) -> None:  # noqa: ANN001
+    first = condensed_part(cfg, "carrier")        # built by build_log
     again = condensed_part(cfg, "carrier")
     assert again.meta.get("cached") is True
     np.testing.assert_array_equal(first.K, again.K)
@@ -158,19 +184,16 @@ def test_cutoff_that_keeps_no_modes_is_an_input_error(model) -> None:  # noqa: A
         condense(model, bad)
 
 
-def test_build_stages_are_logged(cfg, model, caplog) -> None:  # noqa: ANN001
+def test_build_stages_are_logged(cfg, model, build_log, caplog) -> None:  # noqa: ANN001
     """The command line shows the build stage beside its spinner: a build logs its
     reduction (with the DOF count of the full model), a cache hit logs nothing."""
     import logging
 
-    condensed_part(cfg, "carrier")                               # cached by now (or built)
+    assert build_log == [f"carrier: Craig-Bampton reduction of {model.K.shape[0]} DOFs"]
     caplog.clear()
     with caplog.at_level(logging.INFO, logger="planetflex.fe"):
         condensed_part(cfg, "carrier")
         assert not caplog.records
-        condensed_part(cfg, "carrier", use_cache=False, model=model)
-    msgs = [r.getMessage() for r in caplog.records]
-    assert msgs == [f"carrier: Craig-Bampton reduction of {model.K.shape[0]} DOFs"]
 
 
 def _table4_within(rows, ratio: dict[str, float]) -> list[float]:  # noqa: ANN001
@@ -186,7 +209,7 @@ def _table4_within(rows, ratio: dict[str, float]) -> list[float]:  # noqa: ANN00
     return out
 
 
-def test_carrier_matches_table4_by_family(cfg, model) -> None:  # noqa: ANN001
+def test_carrier_matches_table4_by_family(cfg, model, build_log) -> None:  # noqa: ANN001
     """Paper Table 4 (Tan et al. 2023; free carrier): bending pairs 1/2, 3/4, 5/6, 8/9,
     torsion 7, extension 10, each FE mode's family from its shape (fe.modeshape). On the CI
     mesh the frequencies are divided by the coarse-to-default ratios (RATIO, 2.6-3.9 %) before
