@@ -3,17 +3,11 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
+from cli_inprocess import cli as _cli
 from planetflex.results.io import write_dataset
 from synthetic_results import make_dataset
-
-
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "planetflex", *args], capture_output=True,
-                          text=True, timeout=600)
 
 
 def _runs(tmp_path: Path) -> tuple[Path, Path]:

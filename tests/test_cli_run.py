@@ -3,20 +3,14 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import tomllib
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
+from cli_inprocess import cli as _cli
 from planetflex.config import load_config
-
-
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "planetflex", *args], capture_output=True,
-                          text=True, timeout=600)
 
 
 def test_run_writes_results(tmp_path: Path) -> None:

@@ -31,6 +31,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from cli_inprocess import cli
 from planetflex.config import load_config
 from planetflex.errors import InputError
 from planetflex.gearmesh.model import GearMeshModel
@@ -279,8 +280,7 @@ def test_tip_relief_lowers_the_static_te_as_the_harris_map_says() -> None:
 def _check(tmp_path: Path, text: str) -> subprocess.CompletedProcess[str]:
     p = tmp_path / "mods.toml"
     p.write_text(text)
-    return subprocess.run([sys.executable, "-m", "planetflex", "check", str(p)],
-                          capture_output=True, text=True)
+    return cli("check", str(p))
 
 
 @pytest.mark.parametrize(("text", "message"), [

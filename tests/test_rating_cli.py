@@ -3,16 +3,11 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "planetflex", *args], capture_output=True,
-                          text=True, timeout=600)
+from cli_inprocess import cli as _cli
 
 
 def test_book_rating_json_layout(tmp_path: Path) -> None:
