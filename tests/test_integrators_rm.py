@@ -97,7 +97,7 @@ def test_pim_and_newmark_agree_on_the_rigid_model(rated) -> None:
     assert rel_ac / rel2_ac >= 3.0, (rel_ac, rel2_ac)
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # make test-all: 127 s of CPU with the compiled step (load 5), 1.3 GB
 def test_pim_and_newmark_agree_over_a_revolution(rated) -> None:
     # the issue's window: one whole carrier revolution (2 pi / 1.3 rad/s = 4.83 s) after the
     # 0.1 s of settling, sampled every 1.5e-4 s (Nyquist 3.3 kHz, above the 1 kHz cut-off);
@@ -105,10 +105,11 @@ def test_pim_and_newmark_agree_over_a_revolution(rated) -> None:
     (rel, rel_ac), (rel2, rel2_ac) = _pim_newmark(rated, SETTLE + 2 * np.pi / 1.3, 5)
     print(f"revolution: relative L2 {rel:.3e} -> {rel2:.3e}, mean removed {rel_ac:.3e} -> "
           f"{rel2_ac:.3e}")
-    # measured: 4.9e-6 -> 1.2e-6 (ratio 3.99), mean removed 6.1e-4 -> 1.5e-4; 231 s of CPU,
-    # 1.0 GB peak
-    assert rel <= 5e-3, rel
+    # measured (compiled step, defaults of issue 13): 8.27e-6 -> 2.07e-6 (ratio 4.0), mean
+    # removed 2.01e-3 -> 5.04e-4 (ratio 4.0); was 4.9e-6 / 6.1e-4 before the merged defaults
+    assert rel <= 2.5e-5, rel               # measured 8.27e-6
     assert rel / rel2 >= 3.0, (rel, rel2)
+    assert rel_ac <= 6e-3, rel_ac           # measured 2.01e-3
     assert rel_ac / rel2_ac >= 3.0, (rel_ac, rel2_ac)
 
 
