@@ -27,8 +27,9 @@ from planetflex.validation.rows import relative_row
 #: its free frequencies match the default ring's to 0.2 %. Both parts statically condensed
 #: (fe.modes = 0, no residual vectors): a quasi-static solve loads the parts at their
 #: masters only, where static condensation is exact, so K_gamma is the Craig-Bampton
-#: parts' (measured equal to 4e-13) at half the cold build (the default ring: 204 s against
-#: 428 s of condensation at load 4-5; no interior eigenproblem)
+#: parts' (measured equal to 4e-13) for less of a cold build (the default ring has no
+#: interior mode below the cut-off, so only its 48 residual vectors go: 320 s against 428 s
+#: of condensation in the two full runs at load 4-6; the carrier 9 s against 56-74 s)
 COARSE_TOML = """
 [gears.stiffness]
 slices = 10
