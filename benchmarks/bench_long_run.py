@@ -38,7 +38,9 @@ EXE = str(Path(sys.executable).with_name("planetflex"))
 
 
 def _wait(proc: subprocess.Popen[str]) -> tuple[int, float]:
-    """Exit code and peak RSS [MB] of ``proc``."""
+    """Exit code and peak RSS [MB] of ``proc`` (NaN if ``poll`` already reaped it)."""
+    if proc.returncode is not None:
+        return proc.returncode, float("nan")
     _, status, usage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status)
     return proc.returncode, usage.ru_maxrss / 1024.0
@@ -48,12 +50,18 @@ def _size(folder: Path) -> float:
     return sum(p.stat().st_size for p in folder.rglob("*") if p.is_file()) / 1e6
 
 
+#: output.every of the runs (``--every``; the committed input has 10)
+EVERY = {"every": 10}
+
+
 def step_input(base: Path, step: str = "compiled") -> Path:
     """The committed input with ``solver.step`` set (``auto`` would compile the step only
     for runs of 200,000 steps or more: runs of different lengths would then differ in what
     they hold in memory, the compiled code among it)."""
     text = INPUT.read_text()
     assert "\n[solver]\n" in text
+    assert "\nevery = 10\n" in text
+    text = text.replace("\nevery = 10\n", f"\nevery = {EVERY['every']}\n")
     path = base / f"input_{step}.toml"
     path.write_text(text.replace("\n[solver]\n", f'\n[solver]\nstep = "{step}"\n'))
     return path
@@ -188,7 +196,9 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--save", default=None)
     ap.add_argument("--keep", default=None, help="folder for the runs (default: temporary)")
+    ap.add_argument("--every", type=int, default=10, help="output.every of the runs")
     a = ap.parse_args()
+    EVERY["every"] = a.every
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(a.keep) if a.keep else Path(tmp)
         base.mkdir(parents=True, exist_ok=True)
@@ -198,6 +208,7 @@ def main() -> None:
             res = bench_kill(a.revolutions[-1], a.kill_at, base, a.history)
         res["disk_mb"] = _size(base)
     emit({"benchmark": f"long_run_{a.mode}", "machine": machine(), "input": INPUT.name,
+          "output_every": a.every,
           **res}, a.json, a.save)
 
 
