@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import dask.array as da
 import h5py
 import numpy as np
 import xarray as xr
@@ -87,8 +88,10 @@ def concatenate(parts: list[Path], path: str | os.PathLike[str], dim: str, chunk
         smalls, dim=dim, data_vars="minimal", coords="minimal", compat="override",
         join="outer", combine_attrs="override")
     data: dict[str, Any] = {str(n): joined[n].variable for n in joined.data_vars}
-    for n, v in first.big.items():
-        data[n] = xr.Variable(v.dims, np.zeros((total, *v.shape[1:]), dtype=v.dtype),
+    for n, v in first.big.items():       # zeros chunk by chunk (dask): the placeholders of
+        shape = (total, *v.shape[1:])     # a long run would not fit in memory at once
+        data[n] = xr.Variable(v.dims, da.zeros(shape, dtype=v.dtype,
+                                               chunks=(max(1, min(chunk, total)), *shape[1:])),
                               attrs=dict(v.attrs))
     coords = {str(c): joined[c].variable for c in joined.coords}
     ds = xr.Dataset(data, coords=coords)
