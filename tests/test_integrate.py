@@ -80,14 +80,22 @@ def test_partial_save_writes_by_time_and_finalizes(tmp_path: Path) -> None:
     saver.add(part(0.0))                       # the first chunk: not yet an hour
     saver.add(part(0.004))
     assert not list((tmp_path / "results.partial").glob("*.nc"))
-    saver.save(force=True)
-    assert len(list((tmp_path / "results.partial").glob("*.nc"))) == 1
+    saver.save(force=True)                     # one file per chunk (no joined copy)
+    assert len(list((tmp_path / "results.partial").glob("*.nc"))) == 2
     assert saver.chunks == []                  # streamed: no sample kept in memory
     path = saver.finalize("completed", "", attrs={"status": "completed", "message": ""})
     back = read_dataset(path)
     expected = 2 * np.concatenate([part(0.0).time.values, part(0.004).time.values])
     np.testing.assert_array_equal(back.theta_c.values, expected)
     assert back.time.size == 8
+    from planetflex.runs import partial
+
+    capped = PartialSave(tmp_path / "capped", every=3600.0, level=1, chunk=4,
+                         precision="float64")
+    for i in range(partial.MAX_PENDING):       # however long save_every: at most this many
+        capped.add(part(0.004 * i))            # chunks wait in memory
+    assert len(list((tmp_path / "capped" / "results.partial").glob("*.nc"))) == \
+        partial.MAX_PENDING and capped.samples == 4 * partial.MAX_PENDING
     none = PartialSave(None, every=0.0, level=1, chunk=4, precision="float64")
     none.add(part(0.0))
     assert none.finalize("completed", "", {}) is None and none.joined().time.size == 4

@@ -10,6 +10,9 @@ import xarray as xr
 
 from planetflex.runs.analysis import join_samples
 
+#: chunks of samples kept waiting for ``save_every`` at most (then written at once)
+MAX_PENDING = 4
+
 
 class PartialSave:
     """Collects the sample chunks of a run: without an output folder in memory
@@ -40,11 +43,12 @@ class PartialSave:
                                         level=level, chunk=chunk, precision=precision)
 
     def add(self, part: xr.Dataset) -> None:
-        """One more chunk of samples (written if ``every`` seconds have passed)."""
+        """One more chunk of samples (written if ``every`` seconds have passed, or if
+        :data:`MAX_PENDING` chunks wait: memory stays bounded however fast the run is)."""
         if self.writer is None:
             self.chunks.append(part)
         self._pending.append(part)
-        self.save()
+        self.save(force=len(self._pending) >= MAX_PENDING)
 
     def save(self, force: bool = False) -> None:
         """Write the chunks not yet written (``force``: whatever the time since the last)."""
@@ -52,10 +56,10 @@ class PartialSave:
             return
         if not force and time.perf_counter() - self._last < self.every:
             return
-        self.writer.append(self._pending[0] if len(self._pending) == 1
-                           else join_samples(self._pending))
-        self.samples += sum(int(p.sizes["time"]) for p in self._pending)
-        self._pending.clear()
+        while self._pending:                  # one file per chunk: no joined copy in memory
+            part = self._pending.pop(0)
+            self.writer.append(part)
+            self.samples += int(part.sizes["time"])
         self._last = time.perf_counter()
 
     def save_all(self) -> tuple[int, float | None]:
