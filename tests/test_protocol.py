@@ -115,3 +115,25 @@ def test_rm_started_in_equilibrium_stays_there() -> None:
     assert np.abs(w - 1.3).max() < 1e-3 * 1.3
     f = ds.mesh_load.sel(mesh="ring_planet", planet=1).values
     assert f.max() < 1.1 * f.mean()
+
+
+def test_campbell_harmonics_option() -> None:
+    """``modes --campbell --harmonics 6`` maps k f_m up to k = 6 (the case-A resonance of
+    docs/validation.md sits at 6 f_m): the line at the rated speed is 6 zr Omega / 2 pi
+    (closed form); an out-of-range count or the option without --campbell is one line."""
+    import json
+    import math
+
+    from cli_inprocess import cli
+
+    res = cli("modes", "--model", "rm", "--campbell", "--harmonics", "6", "--json")
+    assert res.returncode == 0, res.stderr
+    lines = {n["excitation"]: n for n in json.loads(res.stdout)["cases"][0]["nearest"]}
+    assert set(lines) >= {"f_m", "6 f_m"} and "7 f_m" not in lines
+    rated = load_config().loads.rated_carrier_speed
+    assert lines["6 f_m"]["frequency_hz"] == pytest.approx(6 * 93 * rated / (2 * math.pi),
+                                                           rel=1e-12)
+    for args in (("--campbell", "--harmonics", "0"), ("--harmonics", "6")):
+        bad = cli("modes", "--model", "rm", *args)
+        assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+        assert "--harmonics" in bad.stderr

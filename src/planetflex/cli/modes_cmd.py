@@ -111,10 +111,11 @@ def _parse_range(text: str, rated: float) -> tuple[float, float]:
 
 def _campbell(cfg: Any, model: str | None, ring: str | None, carrier: str | None,
               config: Path | None, speed_range: str | None, cases: str | None,
-              json_out: bool, plot: Path | None) -> None:
-    """``modes --campbell``: the resonance map of each case (issue 10)."""
+              json_out: bool, plot: Path | None, harmonics: int = 4) -> None:
+    """``modes --campbell``: the resonance map of each case (issue 10), with the mesh
+    harmonics k f_m for k = 1..``harmonics``."""
     from planetflex.runs.driver import build_model
-    from planetflex.solve.campbell import resonance_map
+    from planetflex.solve.campbell import excitations, resonance_map
     from planetflex.studies.cases import select_cases
 
     if cfg.lumped is not None:
@@ -127,8 +128,9 @@ def _campbell(cfg: Any, model: str | None, ring: str | None, carrier: str | None
     maps = {}
     for name, c in runs:
         system = build_model(c, c.solver.model, ring, carrier)
-        maps[name] = resonance_map(system, c.gears.ring.teeth, c.gears.planets,
-                                   c.bearings.ring_holes, rng, rated)
+        zr, npl, holes = c.gears.ring.teeth, c.gears.planets, c.bearings.ring_holes
+        maps[name] = resonance_map(system, zr, npl, holes, rng, rated,
+                                   lines=excitations(zr, npl, holes, harmonics))
     written: list[str] = []
     if plot is not None:
         from planetflex.plots.modes_plots import write_campbell
@@ -182,13 +184,16 @@ def register(app: typer.Typer) -> None:
         component: str | None = typer.Option(
             None, "--component", help="ring or carrier: condensed vs full FE frequencies"),
         campbell: bool = typer.Option(False, "--campbell", help=(
-            "resonance map: the modes against k f_m (k = 1..4), hole and planet passing over "
+            "resonance map: the modes against k f_m (k = 1..4, --harmonics), hole and planet "
+            "passing over "
             "a carrier-speed range, per case")),
         speed_range: str | None = typer.Option(None, "--speed-range", help=(
             "with --campbell: LO:HI carrier speeds [rad/s] (default 0.25-1.5 x rated)")),
         cases: str | None = typer.Option(None, "--cases", help=(
             "with --campbell: study cases to map beside the base input (table6, A, A0,A4, "
             "...)")),
+        harmonics: int | None = typer.Option(None, "--harmonics", help=(
+            "with --campbell: the mesh harmonics k f_m drawn, k = 1..N (default 4)")),
     ) -> None:
         """Natural frequencies (Hz) with mode family and multiplicity (Lin & Parker 1999,
         Eritenel & Parker 2009) at a carrier angle; undamped, rigid modes at 0 Hz."""
@@ -202,13 +207,16 @@ def register(app: typer.Typer) -> None:
                 _component(cfg, component, count, json_out, plot)
             return
         cfg = get_config(config)
-        if not campbell and (speed_range is not None or cases is not None):
-            raise InputError("--speed-range" if speed_range is not None else "--cases",
-                             speed_range or cases, "goes with --campbell")
+        extra = {"--speed-range": speed_range, "--cases": cases, "--harmonics": harmonics}
+        for flag, value in extra.items():
+            if not campbell and value is not None:
+                raise InputError(flag, value, "goes with --campbell")
+        if harmonics is not None and not 1 <= harmonics <= 50:
+            raise InputError("--harmonics", harmonics, "must be an integer from 1 to 50")
         with output_folder(plot):
             if campbell:
                 _campbell(cfg, model, ring, carrier, config, speed_range, cases, json_out,
-                          plot)
+                          plot, harmonics or 4)
             else:
                 _modes(cfg, model, ring, carrier, config, angle, count, json_out, plot)
 
