@@ -170,35 +170,18 @@ def test_a_full_disk_keeps_the_previous_restart_file(
     """An injected ENOSPC while the second restart file is written: the run stops with one
     line naming the file and saying the previous one is intact; resumed from that one (a
     chunk file written after it is dropped), the result is the uninterrupted run's."""
-    import errno
-
     from planetflex import atomic
     from planetflex.errors import OutputError
+    from test_outputs_locked import _FullDisk
 
     real = atomic._open_temporary
     writes = {"n": 0}
-
-    class Full:
-        def __init__(self, path: Path) -> None:
-            self.fh = real(path)
-
-        def write(self, data: bytes) -> int:
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-
-        def __getattr__(self, name: str) -> object:
-            return getattr(self.fh, name)
-
-        def __enter__(self) -> Full:
-            return self
-
-        def __exit__(self, *exc: object) -> None:
-            self.fh.close()
 
     def opener(path: Path) -> object:
         if CHECKPOINT in path.name:
             writes["n"] += 1
             if writes["n"] == 2:
-                return Full(path)
+                return _FullDisk(path, 0)      # every write fails with ENOSPC
         return real(path)
 
     monkeypatch.setattr(atomic, "_open_temporary", opener)

@@ -215,8 +215,7 @@ def _integrate(run: _Run, out_dir: Path | None, progress: Progress | None,
             loop.keep_samples = False
         if resume is not None:
             loop.start()
-            resume.restore_into(loop)
-            loop.on_state = ck
+            resume.restore_into(loop)          # (on_state stays: _snapshot_reset)
             loop.resume_at(int(resume.meta["step"]), loop.n_steps_for(run.t_end),
                            run.stop_angle)
 

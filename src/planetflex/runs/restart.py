@@ -133,8 +133,6 @@ class Checkpointer:
         self.save = save                   # () -> (samples on disk, last saved sample time)
         self.last = time.perf_counter()
         self.stop_signal: int | None = None
-        self.written = 0
-        self.write_time = 0.0
 
     def __call__(self, loop: Any, step: int) -> None:
         due = self.every > 0 and time.perf_counter() - self.last >= self.every
@@ -146,7 +144,6 @@ class Checkpointer:
 
     def write(self, loop: Any, step: int) -> None:
         """Flush the samples, save them, write the restart file at step ``step``."""
-        t = time.perf_counter()
         loop.flush_samples()
         samples, last = self.save()
         dt = loop.ig.settings.dt
@@ -154,9 +151,7 @@ class Checkpointer:
                                            "time": loop.t0 + step * dt,
                                            "n_steps": loop.n_steps, "samples": samples,
                                            "last_sample": last, "written": time.time()})
-        self.written += 1
         self.last = time.perf_counter()
-        self.write_time += self.last - t
 
 
 class RunStopped(StopRequested):

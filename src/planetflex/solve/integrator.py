@@ -296,16 +296,12 @@ class Integrator(ABC):
         """
         loop = self._loop(t0, t_end, q0, qd0, stop_angle, on_chunk, progress)
         loop.outputs = outputs
-        if prepare is not None:
-            blas = self.settings.blas_threads
-            with threadpool_limits(limits=blas, user_api="blas") if blas is not None \
-                    else contextlib.nullcontext():
+        blas = self.settings.blas_threads   # the step's products are small: threads only
+        with threadpool_limits(limits=blas, user_api="blas") if blas is not None \
+                else contextlib.nullcontext():  # add overhead and contention
+            if prepare is not None:
                 prepare(loop)
-        if self.settings.blas_threads is None:
             result = loop.execute()
-        else:   # the step's products are small: threads only add overhead and contention
-            with threadpool_limits(limits=self.settings.blas_threads, user_api="blas"):
-                result = loop.execute()
         if result.status == INTERRUPTED:            # never swallowed
             err = IntegrationInterrupted(loop.failure_message, loop.failure_step,
                                          loop.failure_time, result)
@@ -370,8 +366,8 @@ class _TimeLoop:
     step_path = "reference"
     #: left as a fresh loop has them when a loop is restored (sample buffers: a restart is
     #: taken right after they were flushed; the samples of earlier chunks: on disk)
-    _snapshot_reset: tuple[str, ...] = ("chunk", "results", "on_chunk", "progress", "on_state", "outputs",
-                       "wall0")
+    _snapshot_reset: tuple[str, ...] = ("chunk", "results", "on_chunk", "progress",
+                                        "on_state", "outputs", "wall0")
 
     def __init__(self, ig: Integrator, t0: float, t_end: float, q0: FloatArray | None,
                  qd0: FloatArray | None, stop_angle: float | None,
